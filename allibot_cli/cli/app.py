@@ -1,0 +1,69 @@
+"""The `allibot` command: wires the command modules together and turns user errors into
+one-line messages with an exit code (no traceback)."""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+
+from allibot_cli import __version__
+from allibot_cli.cli import gait, terrains
+from allibot_cli.errors import AllibotError
+
+app = typer.Typer(
+    name="allibot",
+    help="Tune the gait of the Alli-bot amphibious robot with Bayesian optimisation, "
+    "in simulation and on the robot, and keep every trial.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"allibot {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Show the version."),
+    ] = False,
+) -> None:
+    """allibot: gait tuning for an alligator-inspired amphibious robot."""
+
+
+app.add_typer(terrains.app, name="terrains")
+app.command("gait")(gait.gait)
+
+
+def main() -> None:
+    try:
+        app(standalone_mode=False)
+    except AllibotError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    except Exception as exc:
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Matplotlib figures; import a submodule only where a figure is drawn (matplotlib is heavy)."""

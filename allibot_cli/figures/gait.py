@@ -1,0 +1,35 @@
+"""Joint angles over two periods, in the manner of the paper's figures 4 and 5."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from allibot_cli.robot import BODY_IDX, HIP_IDX, JOINT_NAMES, KNEE_IDX
+
+
+def plot_joint_angles(
+    t_s: np.ndarray, angles_deg: np.ndarray, title: str, path: Path | str
+) -> Path:
+    """Three stacked panels (hips, knees, body) of servo angle (deg) against time (s)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
+    groups = (("Hips", HIP_IDX), ("Knees", KNEE_IDX), ("Body (head to tail)", BODY_IDX))
+    for ax, (label, idx) in zip(axes, groups, strict=True):
+        for j in idx:
+            ax.plot(t_s, angles_deg[:, j], label=JOINT_NAMES[j], linewidth=1.6)
+        ax.set_ylabel(f"{label}\nangle (deg)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", ncol=4, fontsize=8)
+        ax.axhline(0.0, color="black", linewidth=0.6)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(title)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
