@@ -1,0 +1,1 @@
+"""Services: what the CLI calls. They load configs, build plants, run the core, store results."""
