@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from allibot_cli.figures._style import pyplot
 from allibot_cli.robot import BODY_IDX, HIP_IDX, JOINT_NAMES, KNEE_IDX
 
 
@@ -13,11 +14,7 @@ def plot_joint_angles(
     t_s: np.ndarray, angles_deg: np.ndarray, title: str, path: Path | str
 ) -> Path:
     """Three stacked panels (hips, knees, body) of servo angle (deg) against time (s)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
     groups = (("Hips", HIP_IDX), ("Knees", KNEE_IDX), ("Body (head to tail)", BODY_IDX))
     for ax, (label, idx) in zip(axes, groups, strict=True):

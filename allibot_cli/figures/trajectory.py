@@ -1,0 +1,65 @@
+"""Paths on the floor: start, goal, acceptance circle, the path and the heading over time."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from allibot_cli.figures._style import pyplot
+
+
+@dataclass(frozen=True)
+class FloorPath:
+    label: str
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_rad: np.ndarray
+
+
+def plot_paths(
+    paths: Sequence[FloorPath],
+    start_xy: Sequence[float],
+    goal_xy: Sequence[float],
+    radius_m: float,
+    title: str,
+    path: Path | str,
+    heading_every_s: float = 2.0,
+) -> Path:
+    """Top view of one or more runs; arrows show the heading every ``heading_every_s``."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    circle = plt.Circle(goal_xy, radius_m, color="tab:green", alpha=0.15, label="acceptance")
+    ax.add_patch(circle)
+    ax.plot(*start_xy, marker="o", color="black", markersize=8, linestyle="", label="start")
+    ax.plot(*goal_xy, marker="*", color="tab:green", markersize=14, linestyle="", label="goal")
+    colours = ("tab:blue", "tab:orange", "tab:purple", "tab:red", "tab:brown")
+    for k, fp in enumerate(paths):
+        colour = colours[k % len(colours)]
+        ax.plot(fp.x_m, fp.y_m, color=colour, linewidth=2, label=fp.label)
+        if len(fp.t_s):
+            marks = np.searchsorted(fp.t_s, np.arange(0.0, fp.t_s[-1] + 1e-9, heading_every_s))
+            marks = marks[marks < len(fp.t_s)]
+            ax.quiver(
+                fp.x_m[marks],
+                fp.y_m[marks],
+                np.cos(fp.heading_rad[marks]),
+                np.sin(fp.heading_rad[marks]),
+                color=colour,
+                angles="xy",
+                scale_units="xy",
+                scale=12,
+                width=0.004,
+            )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x along the course (m)")
+    ax.set_ylabel("y, left (m)")
+    ax.set_title(f"{title}: trajectories (arrows: heading every {heading_every_s:g} s)")
+    ax.legend(loc="best", fontsize=8)
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
