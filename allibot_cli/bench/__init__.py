@@ -1,0 +1,1 @@
+"""`allibot bench`: choose the optimiser's settings in simulation, as the paper did."""
