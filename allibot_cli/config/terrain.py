@@ -19,10 +19,16 @@ class StrictModel(BaseModel):
 
 
 class Roughness(StrictModel):
-    """A seeded random heightfield; zero height means a flat plane."""
+    """A seeded random heightfield; zero height means a flat plane.
+
+    Smooth bumps about ``bump_size_m`` across whose heights have a standard deviation of half
+    ``bump_height_m``. The field is drawn from ``seed``, not from a run's seed: like the real
+    rough floor it is the same ground under every repeat and every gait.
+    """
 
     bump_height_m: float = Field(0.0, ge=0.0, le=0.05)
     bump_size_m: float = Field(0.05, gt=0.0, le=1.0)
+    seed: int = Field(0, ge=0)
 
 
 class Water(StrictModel):
@@ -38,8 +44,11 @@ class Water(StrictModel):
     drag_axial_n_s_m2: float = Field(1.0, ge=0.0)
     drag_lateral_n_s_m2: float = Field(40.0, ge=0.0)
     drag_vertical_n_s_m2: float = Field(40.0, ge=0.0)
-    angular_drag_n_m_s: float = Field(0.02, ge=0.0)
+    # Roll damping of a link about its long axis, N*m*s per metre of link length.
+    roll_drag_n_s: float = Field(0.1, ge=0.0)
     added_mass_lateral: float = Field(0.6, ge=0.0, le=2.0)
+    # Legs are thin next to the body; their drag coefficients are scaled by this ratio.
+    leg_drag_ratio: float = Field(0.1, ge=0.0, le=1.0)
 
 
 class Surface(StrictModel):

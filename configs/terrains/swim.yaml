@@ -14,7 +14,8 @@ surface:
     drag_axial_n_s_m2: 1.0
     drag_lateral_n_s_m2: 40.0
     drag_vertical_n_s_m2: 40.0
-    angular_drag_n_m_s: 0.02
+    roll_drag_n_s: 0.1          # N*m*s per m of link length, roll damping about the long axis
+    leg_drag_ratio: 0.1        # thin legs: drag per metre scaled by their width over the body width
     added_mass_lateral: 0.6    # fraction of displaced water mass added on the lateral axis
 course:
   start_xy_m: [0.0, 0.0]
