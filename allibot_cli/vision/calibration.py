@@ -107,7 +107,8 @@ class FloorCalibration(BaseModel):
             f"calibration {ident}({self.method}, {self.views} views, {self.points} points): "
             f"reprojection {self.rms_px:.3f} px RMS, floor error {self.floor_error_mean_mm:.2f} mm "
             f"mean / {self.floor_error_max_mm:.2f} mm max (held out); camera "
-            f"{self.camera_height_m:.3f} m above the floor; markers at {self.marker_height_m * 1000:g} mm"
+            f"{self.camera_height_m:.3f} m above the floor; "
+            f"markers at {self.marker_height_m * 1000:g} mm"
             + ("" if self.parallax_corrected else " (parallax not corrected)")
         )
 
@@ -122,7 +123,9 @@ def parse_calibration(text: str, source: str) -> FloorCalibration:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not a YAML calibration file ({exc.__class__.__name__})") from None
+        raise ConfigError(
+            f"{source}: not a YAML calibration file ({exc.__class__.__name__})"
+        ) from None
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: a calibration file must be a YAML mapping of fields")
     try:

@@ -187,7 +187,9 @@ def _held_out_errors(
     for i, (obj, img) in enumerate(zip(views_obj, views_img, strict=True)):
         if i not in floor and not np.any(rvecs[i]):
             continue
-        proj, _ = cv2.projectPoints(obj[held], rvecs[i], tvecs[i], cam.camera_matrix, cam.dist_coeffs)
+        proj, _ = cv2.projectPoints(
+            obj[held], rvecs[i], tvecs[i], cam.camera_matrix, cam.dist_coeffs
+        )
         px_err.append(np.linalg.norm(proj.reshape(-1, 2) - img[held], axis=1))
         if i in floor:
             train_xy = cam.pixel_to_floor(img[train], 0.0)
@@ -234,7 +236,8 @@ def fit_board(
             )
         if len(floor) < MIN_VIEWS:
             raise CalibrationError(
-                f"too few views: {len(floor)} of the board on the floor, at least {MIN_VIEWS} needed"
+                f"too few views: {len(floor)} of the board on the floor, "
+                f"at least {MIN_VIEWS} are needed"
             )
         notes.append(
             "focal length from the given camera height"

@@ -45,7 +45,7 @@ def board_points(cols: int, rows: int, square_m: float) -> np.ndarray:
 
 def _patch_mean(gray: np.ndarray, xy: np.ndarray) -> float:
     h, w = gray.shape
-    x, y = int(round(xy[0])), int(round(xy[1]))
+    x, y = round(xy[0]), round(xy[1])
     patch = gray[max(y - 1, 0) : min(y + 2, h), max(x - 1, 0) : min(x + 2, w)]
     return float(patch.mean()) if patch.size else 255.0
 
@@ -84,7 +84,9 @@ def find_corners(image: np.ndarray, cols: int, rows: int, fast: bool = False) ->
         half = int(np.clip(0.4 * square_px, 2, 7))
         corners = cv2.cornerSubPix(gray, corners, (half, half), (-1, -1), SUBPIX_CRITERIA)
     elif not fast:
-        found, corners = cv2.findChessboardCornersSB(gray, (cols, rows), flags=cv2.CALIB_CB_ACCURACY)
+        found, corners = cv2.findChessboardCornersSB(
+            gray, (cols, rows), flags=cv2.CALIB_CB_ACCURACY
+        )
     if not found:
         return None
     return canonical_order(corners.reshape(-1, 2).astype(float), cols, rows, gray)

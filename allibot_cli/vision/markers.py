@@ -48,7 +48,10 @@ class MarkerDetector:
             self.specs["goal"] = rig.markers.goal
         self._ranges = {
             name: [
-                (np.array([r.h[0], r.s[0], r.v[0]], np.uint8), np.array([r.h[1], r.s[1], r.v[1]], np.uint8))
+                (
+                    np.array([r.h[0], r.s[0], r.v[0]], np.uint8),
+                    np.array([r.h[1], r.s[1], r.v[1]], np.uint8),
+                )
                 for r in spec.hsv
             ]
             for name, spec in self.specs.items()
@@ -67,7 +70,9 @@ class MarkerDetector:
             mask |= cv2.inRange(hsv, lo, hi)
         return mask
 
-    def _coarse(self, name: str, hsv_small: np.ndarray, scale: int) -> tuple[int, int, int, int] | None:
+    def _coarse(
+        self, name: str, hsv_small: np.ndarray, scale: int
+    ) -> tuple[int, int, int, int] | None:
         """Bounding box (full-resolution px) of the largest blob in the downscaled frame."""
         mask = self._mask(name, hsv_small)
         bx, by, bw, bh = cv2.boundingRect(mask)
@@ -75,13 +80,17 @@ class MarkerDetector:
             return None
         # Labelling only the box around the set pixels keeps this cheap when the frame holds
         # nothing but the marker, the usual case.
-        n, _, stats, _ = cv2.connectedComponentsWithStats(mask[by : by + bh, bx : bx + bw], connectivity=8)
+        _n, _, stats, _ = cv2.connectedComponentsWithStats(
+            mask[by : by + bh, bx : bx + bw], connectivity=8
+        )
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         x, y, w, h = stats[best, :4]
         x, y = x + bx, y + by
         return (x * scale, y * scale, (x + w) * scale, (y + h) * scale)
 
-    def _measure(self, name: str, frame: np.ndarray, box: tuple[int, int, int, int], windowed: bool):
+    def _measure(
+        self, name: str, frame: np.ndarray, box: tuple[int, int, int, int], windowed: bool
+    ):
         fh, fw = frame.shape[:2]
         x0, y0 = max(box[0], 0), max(box[1], 0)
         x1, y1 = min(box[2], fw), min(box[3], fh)
@@ -120,14 +129,18 @@ class MarkerDetector:
             last = self._last.get(name)
             if last is not None:
                 x, y = int(last[0]), int(last[1])
-                found = self._measure(name, frame, (x - win, y - win, x + win + 1, y + win + 1), True)
+                found = self._measure(
+                    name, frame, (x - win, y - win, x + win + 1, y + win + 1), True
+                )
                 if found is not None and not found.seen:
                     found = None
             if found is None:
                 if hsv_small is None:
                     fh, fw = frame.shape[:2]
                     small = (
-                        cv2.resize(frame, (fw // scale, fh // scale), interpolation=cv2.INTER_NEAREST)
+                        cv2.resize(
+                            frame, (fw // scale, fh // scale), interpolation=cv2.INTER_NEAREST
+                        )
                         if scale > 1
                         else frame
                     )

@@ -32,7 +32,9 @@ class PinholeCamera:
     image_size: tuple[int, int]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "camera_matrix", np.asarray(self.camera_matrix, float).reshape(3, 3))
+        object.__setattr__(
+            self, "camera_matrix", np.asarray(self.camera_matrix, float).reshape(3, 3)
+        )
         object.__setattr__(self, "dist_coeffs", np.asarray(self.dist_coeffs, float).ravel())
         object.__setattr__(self, "rvec", np.asarray(self.rvec, float).reshape(3))
         object.__setattr__(self, "tvec", np.asarray(self.tvec, float).reshape(3))
@@ -67,7 +69,9 @@ class PinholeCamera:
         rays_cam = np.column_stack([n, np.ones(len(n))])
         return rays_cam @ self.rotation  # row-wise R^T @ d
 
-    def pixel_to_floor(self, points_px: np.ndarray, height_m: float | np.ndarray = 0.0) -> np.ndarray:
+    def pixel_to_floor(
+        self, points_px: np.ndarray, height_m: float | np.ndarray = 0.0
+    ) -> np.ndarray:
         """Pixels (N, 2) -> floor positions (N, 2) m of points ``height_m`` above the floor.
 
         The ray through each undistorted pixel is cut with the plane z = height_m: this is the

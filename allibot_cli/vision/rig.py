@@ -31,7 +31,9 @@ class HsvRange(_Strict):
     def _ordered(self) -> HsvRange:
         for name, (lo, hi), top in (("h", self.h, 179), ("s", self.s, 255), ("v", self.v, 255)):
             if not 0 <= lo <= hi <= top:
-                raise ValueError(f"{name} range [{lo}, {hi}] must satisfy 0 <= low <= high <= {top}")
+                raise ValueError(
+                    f"{name} range [{lo}, {hi}] must satisfy 0 <= low <= high <= {top}"
+                )
         return self
 
 

@@ -62,13 +62,18 @@ class RecordedFrames:
         if path.is_dir():
             self._files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
             if not self._files:
-                raise SourceError(f"source {source}: the folder holds no images ({', '.join(sorted(IMAGE_SUFFIXES))})")
+                raise SourceError(
+                    f"source {source}: the folder holds no images "
+                    f"({', '.join(sorted(IMAGE_SUFFIXES))})"
+                )
         elif path.suffix.lower() in IMAGE_SUFFIXES:
             self._files = [path]
         else:
             self._cap = cv2.VideoCapture(str(path))
             if not self._cap.isOpened():
-                raise SourceError(f"source {source}: cannot be read as a video; allowed: {SOURCE_KINDS}")
+                raise SourceError(
+                    f"source {source}: cannot be read as a video; allowed: {SOURCE_KINDS}"
+                )
             fps = self._cap.get(cv2.CAP_PROP_FPS)
             self.fps = fps if fps and fps > 0 else 30.0
         self._index = 0
@@ -159,7 +164,9 @@ class FrameGrabber:
         with self._cond:
             while self._count <= after:
                 if self._ended:
-                    raise EndOfStream(f"source {self.source}: stopped delivering frames (stream ended)")
+                    raise EndOfStream(
+                        f"source {self.source}: stopped delivering frames (stream ended)"
+                    )
                 left = deadline - time.monotonic()
                 if left <= 0:
                     raise CameraError(
@@ -212,3 +219,29 @@ def open_source(source: str, *, open_timeout_s: float = 5.0, read_timeout_s: flo
     if is_live(source):
         return FrameGrabber(source, open_timeout_s=open_timeout_s, read_timeout_s=read_timeout_s)
     return RecordedFrames(source)
+
+
+def iter_frames(
+    source: str,
+    *,
+    open_timeout_s: float = 5.0,
+    read_timeout_s: float = 2.0,
+    max_age_s: float | None = None,
+) -> Iterator[tuple[np.ndarray, float]]:
+    """Frames and their times in seconds from the first: every frame of a recording, or the
+    newest frame each time for a live source (until its stream ends)."""
+    stream = open_source(source, open_timeout_s=open_timeout_s, read_timeout_s=read_timeout_s)
+    try:
+        if isinstance(stream, RecordedFrames):
+            yield from stream
+            return
+        t0 = None
+        while True:
+            try:
+                frame, t = stream.next(max_age_s)
+            except EndOfStream:
+                return
+            t0 = t if t0 is None else t0
+            yield frame, t - t0
+    finally:
+        stream.close()

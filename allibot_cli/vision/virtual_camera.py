@@ -203,10 +203,10 @@ class VirtualCamera:
     def _bbox(self, points_xyz: np.ndarray, pad: int = 2) -> tuple[int, int, int, int] | None:
         px = self.camera.project(points_xyz)
         w, h = self.camera.image_size
-        x0 = max(int(math.floor(px[:, 0].min())) - pad, 0)
-        y0 = max(int(math.floor(px[:, 1].min())) - pad, 0)
-        x1 = min(int(math.ceil(px[:, 0].max())) + pad + 1, w)
-        y1 = min(int(math.ceil(px[:, 1].max())) + pad + 1, h)
+        x0 = max(math.floor(px[:, 0].min()) - pad, 0)
+        y0 = max(math.floor(px[:, 1].min()) - pad, 0)
+        x1 = min(math.ceil(px[:, 0].max()) + pad + 1, w)
+        y1 = min(math.ceil(px[:, 1].max()) + pad + 1, h)
         return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
 
     def _rays(self, box: tuple[int, int, int, int]) -> np.ndarray:
@@ -244,7 +244,10 @@ class VirtualCamera:
             & (q[..., 1] <= board.rows + 0.5)
         )
         in_squares = (
-            (q[..., 0] >= -1) & (q[..., 0] <= board.cols) & (q[..., 1] >= -1) & (q[..., 1] <= board.rows)
+            (q[..., 0] >= -1)
+            & (q[..., 0] <= board.cols)
+            & (q[..., 1] >= -1)
+            & (q[..., 1] <= board.rows)
         )
         # The square diagonally outside the first inner corner is black, as on OpenCV's pattern.
         black = in_squares & ((np.floor(q[..., 0]) + np.floor(q[..., 1])) % 2 == 0)
