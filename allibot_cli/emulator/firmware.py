@@ -56,6 +56,9 @@ WATCHDOG_S = 0.5
 STATUS_PERIOD_S = 0.1
 
 MODES = ("idle", "active", "stopped", "watchdog")
+# Times are float seconds; a C firmware counts whole milliseconds. Compare with a tolerance
+# so that 0.2 s + 0.5 s of silence trips the watchdog at 0.7 s, as it would there.
+_EPS_S = 1e-9
 _MODE_FLAG = {"idle": 0, "active": FLAG_ACTIVE, "stopped": FLAG_STOPPED, "watchdog": FLAG_WATCHDOG}
 
 
@@ -103,7 +106,8 @@ class RobotFirmware:
         self._boot_s = now_s
         self._last_tick_s = now_s
         self._last_accepted_s = now_s
-        self._next_status_s = now_s + status_period_s
+        self._status_slot = 1  # STATUS n is due at boot + n periods
+        self._next_status_s = self._slot_time(1)
         self._tx_seq = 0
         self._rejected_seen = 0
 
@@ -146,19 +150,25 @@ class RobotFirmware:
         out: list[bytes] = []
         self.battery.update(now_s - self._last_tick_s, walking=self.mode == "active")
         self._last_tick_s = max(self._last_tick_s, now_s)
-        if self.mode == "active" and now_s - self._last_accepted_s >= self.watchdog_s:
+        if self.mode == "active" and now_s - self._last_accepted_s >= self.watchdog_s - _EPS_S:
             self.mode = "watchdog"
             self.servo_targets_cdeg = SAFE_POSE_CDEG
             self.watchdog_trips += 1
             silent_ms = 1000 * (now_s - self._last_accepted_s)
             self._log(now_s, "watchdog", detail=f"no valid frame for {silent_ms:.0f} ms, safe pose")
             out.append(self._status(now_s))
-        if now_s >= self._next_status_s:
+        if now_s >= self._next_status_s - _EPS_S:
             out.append(self._status(now_s))
-            self._next_status_s += self.status_period_s
-            if self._next_status_s <= now_s:  # fell behind (a stalled loop): do not burst
-                self._next_status_s = now_s + self.status_period_s
+            self._status_slot += 1
+            if self._slot_time(self._status_slot) <= now_s:  # a stalled loop: do not burst
+                self._status_slot = (
+                    math.floor((now_s - self._boot_s) / self.status_period_s + 1e-6) + 1
+                )
+            self._next_status_s = self._slot_time(self._status_slot)
         return out
+
+    def _slot_time(self, n: int) -> float:
+        return self._boot_s + n * self.status_period_s
 
     def next_deadline_s(self) -> float:
         """When :meth:`tick` next has something to do (a status, or the watchdog)."""

@@ -277,6 +277,11 @@ def _parse(message_type: MessageType, seq: int, payload: bytes) -> Message:
     return RobotInfo(seq, version, _ascii_text(name), names, limits, watchdog_ms, status_ms)
 
 
+def _crc_ok(buf: bytes | bytearray | memoryview, size: int) -> bool:
+    """Whether the frame of ``size`` bytes at the start of ``buf`` carries a matching CRC."""
+    return crc16_ccitt_false(buf[1 : size - CRC_LEN]) == (buf[size - 2] << 8 | buf[size - 1])
+
+
 def _header_problem(buf: bytes | bytearray, accept: frozenset[MessageType]) -> str | None:
     """Why the six header bytes at the start of ``buf`` cannot begin a frame, or None."""
     if buf[0] != START_BYTE:
@@ -332,7 +337,9 @@ class FrameDecoder:
     Hunts for a start byte, checks the header (version, a type expected in this direction,
     the type's length), waits for the whole frame and checks its CRC. On any failure it drops
     only the start byte and hunts again from the next byte, so a false start inside garbage
-    never swallows the real frame behind it. :meth:`feed` never raises on bytes and never
+    never swallows the real frame behind it. While waiting for the rest of a frame it also
+    looks for a complete valid frame further on, so a truncated frame does not delay the one
+    after it. :meth:`feed` never raises on bytes and never
     returns a frame whose CRC does not match; it holds at most ``MAX_FRAME_LEN - 1`` bytes.
     """
 
@@ -365,14 +372,21 @@ class FrameDecoder:
             message_type = MessageType(buf[2])
             size = frame_length(message_type)
             if len(buf) < size:
-                break
-            body = bytes(buf[1 : size - CRC_LEN])
-            if crc16_ccitt_false(body) != (buf[size - 2] << 8 | buf[size - 1]):
+                later = self._complete_frame_after_head(buf)
+                if later < 0:
+                    break
+                # Frames never overlap: the head was truncated, do not let it hold up the
+                # complete frame behind it.
+                self.stats.crc_errors += 1
+                self.stats.bytes_discarded += later
+                del buf[:later]
+                continue
+            if not _crc_ok(buf, size):
                 self.stats.crc_errors += 1
                 del buf[0]
                 continue
             try:
-                msg = _parse(message_type, buf[3] << 8 | buf[4], body[HEADER_LEN - 1 :])
+                msg = _parse(message_type, buf[3] << 8 | buf[4], bytes(buf[HEADER_LEN : size - 2]))
             except (FrameError, struct.error, ValueError):
                 self.stats.malformed += 1
                 del buf[0]
@@ -381,6 +395,17 @@ class FrameDecoder:
             self.stats.frames += 1
             out.append(msg)
         return out
+
+    def _complete_frame_after_head(self, buf: bytearray) -> int:
+        """Where a complete, valid frame starts after the head's start byte, or -1."""
+        i = buf.find(START_BYTE, 1)
+        while 0 < i <= len(buf) - HEADER_LEN - CRC_LEN:
+            if not _header_problem(buf[i : i + HEADER_LEN], self.accept):
+                size = frame_length(MessageType(buf[i + 2]))
+                if len(buf) - i >= size and _crc_ok(buf[i : i + size], size):
+                    return i
+            i = buf.find(START_BYTE, i + 1)
+        return -1
 
     def pending(self) -> int:
         """Bytes held while waiting for the rest of a frame."""
