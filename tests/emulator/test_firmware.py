@@ -122,7 +122,7 @@ def test_hello_takes_over_a_standing_robot_but_not_a_walking_one():
     robot.send(JointTargets(1001, POSE_A), 0.01)
     assert robot.send(Hello(10), 0.02) == []  # another session's stale HELLO: ignored
     robot.tick(0.6)  # the first session falls silent, the watchdog trips
-    (info,) = [m for m in robot.send(Hello(10), 0.65) if isinstance(m, RobotInfo)]
+    (_info,) = [m for m in robot.send(Hello(10), 0.65) if isinstance(m, RobotInfo)]
     assert robot.fw.last_seq == 10
     robot.send(JointTargets(11, POSE_B), 0.7)
     assert robot.fw.servo_targets_cdeg == POSE_B

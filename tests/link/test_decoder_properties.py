@@ -3,6 +3,8 @@ recovers every valid frame from between garbage."""
 
 from __future__ import annotations
 
+import itertools
+
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -60,7 +62,7 @@ messages = st.one_of(
 def feed_in_chunks(decoder: FrameDecoder, data: bytes, cuts: list[int]) -> list:
     out = []
     points = sorted({c % (len(data) + 1) for c in cuts} | {0, len(data)})
-    for a, b in zip(points, points[1:], strict=False):
+    for a, b in itertools.pairwise(points):
         out += decoder.feed(data[a:b])
     return out
 
