@@ -9,7 +9,8 @@ from typing import Annotated
 import typer
 
 from allibot_cli import __version__
-from allibot_cli.cli import gait, terrains
+from allibot_cli.cli import db, gait, terrains, tune
+from allibot_cli.cli import calibrate, track
 from allibot_cli.errors import AllibotError
 
 app = typer.Typer(
@@ -40,6 +41,10 @@ def root(
 
 app.add_typer(terrains.app, name="terrains")
 app.command("gait")(gait.gait)
+app.command("tune")(tune.tune)
+app.add_typer(db.app, name="db")
+app.command("calibrate")(calibrate.calibrate)
+app.command("track")(track.track)
 
 
 def main() -> None:

@@ -9,9 +9,11 @@ Open a store from the CLI's ``--db FILE`` / ``--storage URL``::
             runs = runs_of_trial(session, "flat-high-friction-sim", 3)
         optuna_storage = store.optuna_storage()
 
-Importing this package imports SQLAlchemy (not Optuna); the CLI imports it inside commands.
+Importing this package imports SQLAlchemy and numpy (not Optuna); the CLI imports it inside
+commands. Every allibot table module is imported here, so ``Base.metadata`` is complete.
 """
 
+from allibot_cli.store import calibrations  # noqa: F401  (registers allibot_calibrations on Base)
 from allibot_cli.store.base import TABLE_PREFIX, Base
 from allibot_cli.store.database import (
     DEFAULT_DB,

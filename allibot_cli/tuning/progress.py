@@ -67,7 +67,7 @@ class TuneProgress:
             self.stream.write("\r\033[K" + text + "\n")
             self._draw()
         else:
-            self.stream.write(f"{text}   [{self._status()}]\n")
+            self.stream.write(f"{text}   {self._status()}\n")
         self.stream.flush()
 
     def close(self) -> None:

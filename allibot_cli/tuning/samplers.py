@@ -9,6 +9,7 @@ expected-improvement-plus, which Optuna has no equivalent of.
 
 from __future__ import annotations
 
+import logging
 import warnings
 
 import numpy as np
@@ -23,6 +24,9 @@ def sampler_seed(study_seed: int, trial_number: int) -> int:
 
 
 def make_sampler(settings: StudySettings, seed: int):
+    # Optuna warns at import that without greenlet GPSampler optimises its acquisition
+    # sequentially; benchmarks/tune_overhead.py measured that fast enough (and steadier).
+    logging.getLogger("optuna._gp.batched_lbfgsb").setLevel(logging.ERROR)
     import optuna
 
     name = check_sampler(settings.sampler)

@@ -1,0 +1,87 @@
+"""`allibot tune`: tune a terrain's gait with Bayesian optimisation into the trial database."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from allibot_cli.cli.db import DbOption, StorageOption
+from allibot_cli.cli.options import TerrainOption
+
+
+def tune(
+    terrain: TerrainOption = "flat-high-friction",
+    backend: Annotated[str, typer.Option(help="The plant: sim, or an installed backend.")] = "sim",
+    budget: Annotated[
+        int | None, typer.Option(help="K_E: complete evaluations the study ends with.")
+    ] = None,
+    seed_points: Annotated[
+        int | None, typer.Option(help="K_S: random points before the GP takes over.")
+    ] = None,
+    repeats: Annotated[int | None, typer.Option(help="K: episodes per parameter point.")] = None,
+    sampler: Annotated[str | None, typer.Option(help="gp, tpe, random or cmaes.")] = None,
+    deterministic: Annotated[
+        bool | None,
+        typer.Option(
+            "--deterministic/--noisy", help="K_D: tell the GP the objective has no noise."
+        ),
+    ] = None,
+    db: DbOption = None,
+    storage: StorageOption = None,
+    study: Annotated[
+        str | None, typer.Option(help="Study name [default: <terrain>-<backend>].")
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Worker processes, each with its own plant.")] = 1,
+    seed: Annotated[
+        int | None, typer.Option(help="Seed of the repeats and the sampler [default: 0].")
+    ] = None,
+    enqueue: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="Evaluate this point first: A_K=20,A_B=15,T=4, or `baseline` (the terrain's). "
+            "Repeat for several."
+        ),
+    ] = None,
+    warm_start_from: Annotated[
+        str | None, typer.Option(help="Evaluate the best points of this study first.")
+    ] = None,
+    top: Annotated[int, typer.Option(help="How many points --warm-start-from takes.")] = 3,
+) -> None:
+    """Tune the gait: each evaluation runs a parameter point K times; the mean speed is
+    maximised. Running the same command again continues the study up to its budget."""
+    from allibot_cli.cli.options import parse_assignments
+    from allibot_cli.errors import AllibotError, Interrupted
+    from allibot_cli.store import storage_url
+    from allibot_cli.tuning import TuneOptions, TuneRequest, tune
+    from allibot_cli.tuning.progress import TuneProgress
+    from allibot_cli.tuning.summary import interruption_message, summary_lines
+
+    points = tuple(
+        (item, None if item.strip() == "baseline" else parse_assignments([item], "--enqueue"))
+        for item in enqueue or []
+    )
+    request = TuneRequest(
+        terrain=terrain,
+        backend=backend,
+        url=storage_url(db, storage),
+        study_name=study,
+        options=TuneOptions(budget, seed_points, repeats, sampler, deterministic, seed),
+        workers=workers,
+        enqueue=points,
+        warm_start_from=warm_start_from,
+        top=top,
+    )
+    progress = TuneProgress()
+    try:
+        result = tune(request, on_event=progress, on_start=progress.start)
+    finally:
+        progress.close()
+    for note in result.notes:
+        typer.echo(note, err=True)
+    for line in summary_lines(result):
+        typer.echo(line)
+    if result.errors:
+        raise AllibotError("; ".join(result.errors))
+    if result.interrupted:
+        raise Interrupted(interruption_message(result))
