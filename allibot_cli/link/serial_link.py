@@ -175,9 +175,10 @@ class SerialLink:
     def _send(self, make: Callable[[int], Message]) -> Message:
         with self._write_lock:
             msg = make(self._seq)
+            written_at = self._clock()
             self._write(encode(msg))
             self._seq = seq_next(self._seq)
-            self.sent.append((self._clock(), msg))
+            self.sent.append((written_at, msg))
         return msg
 
     def _write(self, frame: bytes) -> None:
@@ -202,12 +203,24 @@ class SerialLink:
         assert isinstance(msg, JointTargets)
         return msg
 
-    def send_stop(self, times: int = 3, interval_s: float = 0.01) -> None:
-        """Send STOP ``times`` times (any one arriving stops the robot)."""
+    def send_stop(self, times: int = 3, interval_s: float = 0.01) -> int:
+        """Send STOP ``times`` times (any one arriving stops the robot); return how many went.
+
+        Best effort, for safety paths: a failed write does not stop the other attempts, and
+        LinkError is raised only if none of them could be written.
+        """
+        written, error = 0, None
         for i in range(times):
             if i:
                 time.sleep(interval_s)
-            self._send(Stop)
+            try:
+                self._send(Stop)
+                written += 1
+            except LinkError as exc:
+                error = exc
+        if not written and error is not None:
+            raise error
+        return written
 
     def hello(self, timeout_s: float = 2.0, interval_s: float = 0.1) -> RobotInfo:
         """Start a session: send HELLO until ROBOT_INFO comes back.
@@ -272,7 +285,8 @@ class SerialLink:
         return now - since
 
     def link_lost(self, now: float | None = None) -> bool:
-        return self.seconds_since_status(now) > self.link_timeout_s
+        """No fresh STATUS for ``link_timeout_s``, or the port itself has failed."""
+        return self.reader_error is not None or self.seconds_since_status(now) > self.link_timeout_s
 
     def wait_for_status(
         self, predicate: Callable[[Status], bool], timeout_s: float

@@ -230,3 +230,13 @@ def test_hello_gives_up_when_nothing_answers():
             assert time.monotonic() - t0 < 0.6
     finally:
         emulator.close()
+
+
+def test_a_vanished_port_is_a_lost_link_and_stop_says_it_could_not_be_sent():
+    emulator = SerialEmulator(baud=BAUD).start()
+    with SerialLink(emulator.path, baud=BAUD) as link:
+        link.hello(timeout_s=1.0)
+        emulator.close()  # the USB radio is unplugged
+        assert wait_until(link.link_lost, timeout_s=0.5)
+        with pytest.raises(LinkError, match=r"writing to .* failed"):
+            link.send_stop()
