@@ -27,13 +27,17 @@ outwards about the thigh's forward axis (+x on the left, -x on the right).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 FOOT_RADIUS_M = 0.012
 THIGH_LENGTH_M = 0.06
 SHANK_LENGTH_M = 0.06
-HIP_HEIGHT_M = SHANK_LENGTH_M + FOOT_RADIUS_M  # hips (and body centre) above the floor
+# At knee 0 the shank leans outwards, as a sprawled reptile's does: lifting then raises the
+# foot by l (cos s - cos(s + knee)), 14 mm at a 25 deg knee, instead of 6 mm from vertical.
+SHANK_SPLAY_DEG = 35.0
+HIP_HEIGHT_M = SHANK_LENGTH_M * math.cos(math.radians(SHANK_SPLAY_DEG)) + FOOT_RADIUS_M
 JOINT_GAP_M = 0.005
 LEG_MASS_KG = (0.07, 0.03)  # thigh, shank with foot
 
@@ -116,12 +120,13 @@ def _joint(
     origin: tuple[float, ...],
     axis: tuple[float, ...],
     limit_rad: float,
+    rpy: tuple[float, ...] = (0.0, 0.0, 0.0),
 ) -> str:
     from allibot_cli.robot import SERVO_SPEED_RAD_S, SERVO_TORQUE_NM
 
     return (
         f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
-        f'<origin xyz="{_xyz(origin)}"/><axis xyz="{_xyz(axis)}"/>'
+        f'<origin xyz="{_xyz(origin)}" rpy="{_xyz(rpy)}"/><axis xyz="{_xyz(axis)}"/>'
         f'<limit lower="{-limit_rad:.6g}" upper="{limit_rad:.6g}" '
         f'effort="{SERVO_TORQUE_NM:.6g}" velocity="{SERVO_SPEED_RAD_S:.6g}"/></joint>'
     )
@@ -213,6 +218,7 @@ def _assemble(body_lim: float, hip_lim: float, knee_lim: float) -> str:
                 (0.0, side * THIGH_LENGTH_M, 0.0),
                 (side, 0.0, 0.0),
                 knee_lim,
+                rpy=(side * math.radians(SHANK_SPLAY_DEG), 0.0, 0.0),
             )
         )
     parts.append("</robot>")
