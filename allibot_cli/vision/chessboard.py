@@ -70,12 +70,13 @@ def canonical_order(corners: np.ndarray, cols: int, rows: int, gray: np.ndarray)
 def find_corners(image: np.ndarray, cols: int, rows: int, fast: bool = False) -> np.ndarray | None:
     """The board's inner corners (N, 2) px in canonical order, or ``None`` if not found.
 
-    ``fast`` gives up quickly on frames without a board (for live capture).
+    ``fast`` skips the slower sector-based detector tried when the classic one fails (for
+    live capture, where the next frame is another chance).
     """
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    # CALIB_CB_FAST_CHECK is not used: it misses small, distant boards that the full check finds
+    # in about the same time.
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
-    if fast:
-        flags |= cv2.CALIB_CB_FAST_CHECK
     found, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=flags)
     if found:
         # The refinement window must stay inside the four squares around a corner.

@@ -159,14 +159,15 @@ class FrameGrabber:
                 self._count += 1
                 self._cond.notify_all()
 
+    def _ended_message(self) -> str:
+        return f"source {self.source}: stopped delivering frames (stream ended or read timed out)"
+
     def _wait(self, after: int, timeout_s: float) -> None:
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while self._count <= after:
                 if self._ended:
-                    raise EndOfStream(
-                        f"source {self.source}: stopped delivering frames (stream ended)"
-                    )
+                    raise EndOfStream(self._ended_message())
                 left = deadline - time.monotonic()
                 if left <= 0:
                     raise CameraError(
@@ -188,7 +189,7 @@ class FrameGrabber:
         age = time.monotonic() - t
         if max_age_s is not None and age > max_age_s:
             if self._ended:
-                raise EndOfStream(f"source {self.source}: stopped delivering frames (stream ended)")
+                raise EndOfStream(self._ended_message())
             raise CameraError(
                 f"source {self.source}: newest frame is {age * 1000:.0f} ms old, more than the "
                 f"allowed {max_age_s * 1000:.0f} ms (camera.max_frame_age_s)"
