@@ -26,6 +26,7 @@ import numpy as np
 from allibot_cli.errors import BackendError, UsageError
 from allibot_cli.link.protocol import (
     JOINT_TARGETS_FRAME_LEN,
+    PROTOCOL_VERSION,
     ROBOT_TO_HOST,
     FrameDecoder,
     Hello,
@@ -239,13 +240,27 @@ class SerialLink:
                     timeout=max(0.0, min(interval_s, deadline - self._clock())),
                 )
                 if self.robot_info is not None:
-                    return self.robot_info
+                    return self._check_robot(self.robot_info)
             if self._clock() >= deadline:
                 why = f"; reader stopped: {self.reader_error}" if self.reader_error else ""
                 raise LinkError(
                     f"no answer from the robot on {self.url} within {timeout_s:g} s: is it on, "
                     f"and are both radios set to {self.baud} baud?{why}"
                 )
+
+    def _check_robot(self, info: RobotInfo) -> RobotInfo:
+        """Refuse a robot that would read our 12-vectors differently."""
+        if info.protocol_version != PROTOCOL_VERSION:
+            raise LinkError(
+                f"the robot on {self.url} speaks protocol version {info.protocol_version}; "
+                f"this allibot speaks version {PROTOCOL_VERSION}"
+            )
+        if tuple(info.joint_names) != tuple(self.joint_map.names):
+            raise LinkError(
+                f"the robot on {self.url} reports joint order {', '.join(info.joint_names)}; "
+                f"allibot sends {', '.join(self.joint_map.names)}"
+            )
+        return info
 
     # -- receiving ----------------------------------------------------------------------------
 

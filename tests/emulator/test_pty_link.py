@@ -12,7 +12,7 @@ from allibot_cli.emulator.serial_emulator import SerialEmulator
 from allibot_cli.errors import UsageError
 from allibot_cli.link.protocol import JointTargets, Stop, encode
 from allibot_cli.link.serial_link import LinkError, SerialLink
-from allibot_cli.robot import N_JOINTS
+from allibot_cli.robot import ALLI_BOT, N_JOINTS, JointMap
 
 BAUD = 115200
 
@@ -240,3 +240,32 @@ def test_a_vanished_port_is_a_lost_link_and_stop_says_it_could_not_be_sent():
         assert wait_until(link.link_lost, timeout_s=0.5)
         with pytest.raises(LinkError, match=r"writing to .* failed"):
             link.send_stop()
+
+
+def test_a_restarted_host_takes_over_once_the_robots_watchdog_has_tripped():
+    with SerialEmulator(baud=BAUD) as emulator:
+        with SerialLink(emulator.path, baud=BAUD, first_seq=30000) as first:
+            first.hello(timeout_s=1.0)
+            first.send_joint_targets(pose(5))
+            assert wait_until(lambda: emulator.firmware.mode == "active")
+        # The first host died without a STOP. The new one counts from 0, which the robot
+        # judges stale against 30001, so its HELLO is ignored until the watchdog trips.
+        with SerialLink(emulator.path, baud=BAUD, first_seq=0) as second:
+            t0 = time.monotonic()
+            second.hello(timeout_s=2.0)
+            took = time.monotonic() - t0
+            second.send_joint_targets(pose(9))
+            assert wait_until(lambda: emulator.firmware.servo_targets_cdeg[0] == -1050)
+    assert 0.3 < took < 0.9
+    kinds = [e.kind for e in emulator.events()]
+    assert "ignored" in kinds and kinds.index("watchdog") < len(kinds) - kinds[::-1].index("hello")
+
+
+def test_a_robot_with_another_joint_order_is_refused():
+    names = ("neck", "torso", "tail_1", "tail_2", *ALLI_BOT.names[4:])
+    with (
+        SerialEmulator(baud=BAUD, joint_map=JointMap(names=names)) as emulator,
+        SerialLink(emulator.path, baud=BAUD) as link,
+        pytest.raises(LinkError, match="reports joint order neck, torso, tail_1, tail_2"),
+    ):
+        link.hello(timeout_s=1.0)
