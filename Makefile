@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-fast lint gait clean
+.PHONY: install test test-fast lint gait tune clean
 
 install: $(STAMP)
 
@@ -30,6 +30,9 @@ lint: install
 gait: install
 	$(BIN)/allibot terrains
 	$(BIN)/allibot gait --terrain flat-high-friction --plot gait.png
+
+tune: install
+	$(BIN)/allibot tune --terrain flat-high-friction --backend sim --db allibot.db
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
