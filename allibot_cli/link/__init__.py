@@ -1,6 +1,7 @@
 """The serial link between the host and the robot (``docs/protocol.md``).
 
-- :mod:`~allibot_cli.link.protocol`: messages, framing, CRC, the streaming decoder (pure);
+- :mod:`~allibot_cli.link.messages`: the messages and their payload layouts (pure);
+- :mod:`~allibot_cli.link.protocol`: framing, CRC, the streaming decoder (pure);
 - :mod:`~allibot_cli.link.sequence`: 16-bit sequence numbers with wrap-around (pure);
 - :mod:`~allibot_cli.link.serial_link`: the host end over pyserial (imports ``serial`` when
   a link is opened, so importing this package stays light).
