@@ -82,6 +82,9 @@ class PtyDevice:
                 raise
             del self._tx_backlog[:sent]
 
+    def discard_backlog(self) -> None:
+        self._tx_backlog.clear()
+
     def close(self) -> None:
         if self.fd < 0:
             return

@@ -154,11 +154,16 @@ class SerialEmulator:
                         heapq.heappush(self._delayed_out, (at, next(self._order), packet))
             self._release(self._delayed_out, self._line_out, now)
             outgoing = self._line_out.pop_due(now)
-        if outgoing:
+        host_present = data is not None
+        if not host_present:
+            # Nobody is listening: a real UART's bytes are simply gone. Whatever the pty
+            # would not take must not reach a host that connects later as stale STATUS.
+            self.device.discard_backlog()
+        elif outgoing:
             self.device.write(outgoing)
         else:
             self.device.flush()
-        return data is not None
+        return host_present
 
     def _radio_in(self, packet: bytes, now: float) -> None:
         if not self._link_up:
