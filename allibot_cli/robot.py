@@ -39,6 +39,14 @@ Sign conventions every backend honours (the guidance relies on them):
 - in the shared physical sense (servo angle times ``servo_direction``), a positive hip angle
   swings the foot backward, the stance stroke when the foot is down, and a positive knee angle
   lifts the foot; a knee at 0 has the foot on the ground.
+
+Steering (``hip_steering_sign``): the paper adds gamma_L to every hip servo. On a sprawled
+trotter with mirrored right-hand servos that shifts every foot's stroke the same way in the
+body frame, which crabs the whole robot sideways instead of turning it; in the simulator it
+even turned the robot away from the goal. Adding gamma_L to the front hips and subtracting it
+from the rear hips shifts the front pair's strokes one way and the rear pair's the other, so
+the front of the robot crabs left while the rear crabs right: a yaw to the left for gamma_L
+> 0, as the guidance expects. ``hip_steering_sign`` holds those signs, hips 1-4.
 """
 
 from __future__ import annotations
@@ -81,6 +89,7 @@ class JointMap:
     limit_deg: tuple[float, ...] = field(
         default=(BODY_LIMIT_DEG,) * 4 + (HIP_LIMIT_DEG, KNEE_LIMIT_DEG) * 4
     )
+    hip_steering_sign: tuple[int, ...] = field(default=(1, 1, -1, -1))
 
     @property
     def limit_rad(self) -> np.ndarray:

@@ -64,7 +64,8 @@ def joint_angles(
     """Servo targets (rad), shape ``t.shape + (12,)``, clamped to the robot's limits.
 
     ``body_offset_rad`` is gamma_B, added to every body joint; ``legs_offset_rad`` is gamma_L,
-    added to every hip. Either may be an array broadcastable to ``t``.
+    added to every hip times the joint map's ``hip_steering_sign`` (front +, rear - on
+    Alli-bot: see :mod:`allibot_cli.robot`). Either may be an array broadcastable to ``t``.
     """
     t = np.asarray(t, dtype=float)
     phase = np.mod(t / params.period_s, 1.0)
@@ -73,7 +74,7 @@ def joint_angles(
     hip = params.hip_amplitude_rad * hip_pattern(phase)
     gamma_l = np.asarray(legs_offset_rad, dtype=float)
     for k, sign in enumerate((1.0, 1.0, -1.0, -1.0)):
-        out[..., HIP_IDX[k]] = sign * hip + gamma_l
+        out[..., HIP_IDX[k]] = sign * hip + joint_map.hip_steering_sign[k] * gamma_l
 
     k1, k2 = knee_patterns(phase)
     a_k = params.knee_amplitude_rad
