@@ -15,14 +15,21 @@ def plot_joint_angles(
 ) -> Path:
     """Three stacked panels (hips, knees, body) of servo angle (deg) against time (s)."""
     plt = pyplot()
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
     groups = (("Hips", HIP_IDX), ("Knees", KNEE_IDX), ("Body (head to tail)", BODY_IDX))
     for ax, (label, idx) in zip(axes, groups, strict=True):
-        for j in idx:
-            ax.plot(t_s, angles_deg[:, j], label=JOINT_NAMES[j], linewidth=1.6)
+        # Paired joints overlap exactly (hips 1 and 2, ...): dashes keep both visible.
+        for k, j in enumerate(idx):
+            ax.plot(
+                t_s,
+                angles_deg[:, j],
+                label=JOINT_NAMES[j],
+                linewidth=2.2 if k % 2 == 0 else 1.6,
+                linestyle="-" if k % 2 == 0 else "--",
+            )
         ax.set_ylabel(f"{label}\nangle (deg)")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", ncol=4, fontsize=8)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         ax.axhline(0.0, color="black", linewidth=0.6)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(title)

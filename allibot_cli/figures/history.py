@@ -19,6 +19,9 @@ class EvaluationPoint:
     params: dict[str, float]  # tuned parameters, config units
     repeat_speeds_cm_s: Sequence[float]
     is_seed_point: bool
+    # Where the point came from when not the sampler: "baseline", "enqueued", "warm start".
+    origin: str = ""
+    trial_number: int | None = None  # the Optuna trial, when it differs from ``number``
 
     @property
     def mean_cm_s(self) -> float:
@@ -26,19 +29,52 @@ class EvaluationPoint:
         return float(np.mean(finite)) if finite else float("nan")
 
 
-def plot_history(points: Sequence[EvaluationPoint], title: str, path: Path | str) -> Path:
-    """Mean speed per evaluation, repeats as error bars (min to max), best-so-far line."""
+# (label, marker, colour) per kind of evaluation, in legend order.
+_KINDS = {
+    "seed": ("seed point (random)", "s", "tab:gray"),
+    "baseline": ("hand-tuned baseline", "D", "tab:green"),
+    "enqueued": ("given point (--enqueue)", "^", "tab:purple"),
+    "warm start": ("warm start", "v", "tab:brown"),
+    "model": ("BO evaluation", "o", "tab:blue"),
+}
+
+
+def _kind(p: EvaluationPoint) -> str:
+    if p.origin in _KINDS:
+        return p.origin
+    return "seed" if p.is_seed_point else "model"
+
+
+def plot_history(
+    points: Sequence[EvaluationPoint],
+    title: str,
+    path: Path | str,
+    highlight: int | None = None,
+    highlight_label: str = "robust best",
+) -> Path:
+    """Mean speed per evaluation, repeats as error bars (min to max), best-so-far line.
+
+    ``highlight`` is the ``number`` of an evaluation to ring (the reported best).
+    """
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     x = np.array([p.number + 1 for p in points])
     mean = np.array([p.mean_cm_s for p in points])
-    lo = np.array([mean[i] - np.nanmin(p.repeat_speeds_cm_s) for i, p in enumerate(points)])
-    hi = np.array([np.nanmax(p.repeat_speeds_cm_s) - mean[i] for i, p in enumerate(points)])
-    seed = np.array([p.is_seed_point for p in points], dtype=bool)
-    for mask, label, marker, colour in (
-        (seed, "seed point (random)", "s", "tab:gray"),
-        (~seed, "BO evaluation", "o", "tab:blue"),
-    ):
+    lo = np.array(
+        [
+            mean[i] - np.nanmin(p.repeat_speeds_cm_s) if len(p.repeat_speeds_cm_s) else 0.0
+            for i, p in enumerate(points)
+        ]
+    )
+    hi = np.array(
+        [
+            np.nanmax(p.repeat_speeds_cm_s) - mean[i] if len(p.repeat_speeds_cm_s) else 0.0
+            for i, p in enumerate(points)
+        ]
+    )
+    kinds = np.array([_kind(p) for p in points])
+    for kind, (label, marker, colour) in _KINDS.items():
+        mask = kinds == kind
         if mask.any():
             ax.errorbar(
                 x[mask],
@@ -52,13 +88,28 @@ def plot_history(points: Sequence[EvaluationPoint], title: str, path: Path | str
                 markersize=6,
                 label=label,
             )
-    best = np.fmax.accumulate(np.where(np.isfinite(mean), mean, -np.inf))
-    ax.step(x, best, where="post", color="tab:red", linewidth=2, label="best so far")
-    ax.set_xlabel("evaluation")
+    if len(x):
+        best = np.fmax.accumulate(np.where(np.isfinite(mean), mean, -np.inf))
+        ax.step(x, best, where="post", color="tab:red", linewidth=2, label="best mean so far")
+    if highlight is not None:
+        idx = [i for i, p in enumerate(points) if p.number == highlight]
+        if idx:
+            ax.scatter(
+                x[idx],
+                mean[idx],
+                s=220,
+                facecolors="none",
+                edgecolors="tab:red",
+                linewidths=2,
+                zorder=5,
+                label=highlight_label,
+            )
+    ax.set_xlabel("evaluation (error bars: min to max over its repeats)")
     ax.set_ylabel("mean speed (cm/s)")
-    ax.set_xticks(x)
+    if len(x) <= 30:
+        ax.set_xticks(x)
     ax.set_title(f"{title}: optimisation history")
-    ax.legend(loc="lower right")
+    ax.legend(loc="best", fontsize=8)
     path = Path(path)
     fig.savefig(path)
     plt.close(fig)
@@ -71,33 +122,52 @@ def plot_speed_vs_params(
     units: dict[str, str],
     title: str,
     path: Path | str,
+    highlight: int | None = None,
+    highlight_label: str = "robust best",
 ) -> Path:
-    """One panel per tuned parameter: mean speed of each evaluation against its value."""
+    """One panel per tuned parameter: mean speed of each evaluation against its value.
+
+    ``highlight`` is the ``number`` of the evaluation to ring; by default the highest mean.
+    """
+    from matplotlib.ticker import MaxNLocator
+
     plt = pyplot()
     n = max(1, len(tuned))
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.8), sharey=True, constrained_layout=True)
     axes = np.atleast_1d(axes)
     mean = np.array([p.mean_cm_s for p in points])
-    order = np.argsort(-np.nan_to_num(mean, nan=-np.inf))
-    best_index = order[0] if len(order) else None
+    numbers = [p.number for p in points]
+    if highlight is not None and highlight in numbers:
+        best_index: int | None = numbers.index(highlight)
+    else:
+        order = np.argsort(-np.nan_to_num(mean, nan=-np.inf))
+        best_index = int(order[0]) if len(order) else None
+        highlight_label = "highest mean"
+    sc = None
     for k, (ax, symbol) in enumerate(zip(axes, tuned, strict=False)):
         values = np.array([p.params.get(symbol, np.nan) for p in points])
-        sc = ax.scatter(values, mean, c=[p.number for p in points], cmap="viridis", s=40)
+        sc = ax.scatter(
+            values, mean, c=[p.number + 1 for p in points], cmap="viridis", s=40, zorder=3
+        )
         if best_index is not None:
             ax.scatter(
                 values[best_index],
                 mean[best_index],
-                s=160,
+                s=180,
                 facecolors="none",
                 edgecolors="tab:red",
                 linewidths=2,
-                label="best",
+                label=highlight_label,
+                zorder=4,
             )
             if k == 0:
-                ax.legend(loc="best")
+                ax.legend(loc="best", fontsize=8)
         ax.set_xlabel(f"{symbol} ({units.get(symbol, '')})")
     axes[0].set_ylabel("mean speed (cm/s)")
-    fig.colorbar(sc, ax=list(axes), label="evaluation", shrink=0.9)
+    if sc is not None:
+        bar = fig.colorbar(sc, ax=list(axes), label="evaluation", shrink=0.9)
+        bar.locator = MaxNLocator(integer=True)
+        bar.update_ticks()
     fig.suptitle(f"{title}: speed against each tuned parameter")
     path = Path(path)
     fig.savefig(path)

@@ -18,6 +18,8 @@ class FloorPath:
     x_m: np.ndarray
     y_m: np.ndarray
     heading_rad: np.ndarray
+    colour: str | None = None  # None: the next colour of the cycle
+    linestyle: str = "-"
 
 
 def plot_paths(
@@ -37,9 +39,12 @@ def plot_paths(
     ax.plot(*start_xy, marker="o", color="black", markersize=8, linestyle="", label="start")
     ax.plot(*goal_xy, marker="*", color="tab:green", markersize=14, linestyle="", label="goal")
     colours = ("tab:blue", "tab:orange", "tab:purple", "tab:red", "tab:brown")
+    # Heading arrows a twelfth of the course long, whatever its length.
+    course_m = max(float(np.hypot(goal_xy[0] - start_xy[0], goal_xy[1] - start_xy[1])), 0.05)
+    arrow_scale = 12.0 / course_m
     for k, fp in enumerate(paths):
-        colour = colours[k % len(colours)]
-        ax.plot(fp.x_m, fp.y_m, color=colour, linewidth=2, label=fp.label)
+        colour = fp.colour or colours[k % len(colours)]
+        ax.plot(fp.x_m, fp.y_m, color=colour, linewidth=2, linestyle=fp.linestyle, label=fp.label)
         if len(fp.t_s):
             marks = np.searchsorted(fp.t_s, np.arange(0.0, fp.t_s[-1] + 1e-9, heading_every_s))
             marks = marks[marks < len(fp.t_s)]
@@ -51,13 +56,17 @@ def plot_paths(
                 color=colour,
                 angles="xy",
                 scale_units="xy",
-                scale=12,
+                scale=arrow_scale,
                 width=0.004,
             )
+            finite = np.flatnonzero(np.isfinite(fp.x_m) & np.isfinite(fp.y_m))
+            if len(finite):
+                end = finite[-1]
+                ax.plot(fp.x_m[end], fp.y_m[end], marker="X", color=colour, markersize=8)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x along the course (m)")
     ax.set_ylabel("y, left (m)")
-    ax.set_title(f"{title}: trajectories (arrows: heading every {heading_every_s:g} s)")
+    ax.set_title(f"{title}: floor paths\n(arrows: heading every {heading_every_s:g} s; X: end)")
     ax.legend(loc="best", fontsize=8)
     path = Path(path)
     fig.savefig(path)

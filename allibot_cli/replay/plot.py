@@ -1,0 +1,109 @@
+"""The replay figure: the run on the floor and its guidance signals over time.
+
+Left, the floor: start, goal, acceptance circle and the stored path (with the simulated one when
+there is one). Right, over time: heading, line-of-sight error angle, and the steering offsets
+gamma_B (body) and gamma_L (legs), stored solid and simulated dashed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, path: Path) -> Path:
+    from allibot_cli.figures._style import pyplot
+
+    plt = pyplot()
+    fig = plt.figure(figsize=(13, 6.5), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2, width_ratios=(1.15, 1.0))
+    floor = fig.add_subplot(grid[:, 0])
+    heading_ax = fig.add_subplot(grid[0, 1])
+    error_ax = fig.add_subplot(grid[1, 1], sharex=heading_ax)
+    gamma_ax = fig.add_subplot(grid[2, 1], sharex=heading_ax)
+
+    is_sim = record.backend == "sim"
+    stored_label = f"stored ({record.backend})"
+    sim_label = "replayed (sim)" if is_sim else "simulated (sim, same seed)"
+    runs = [(stored.trajectory, stored_label, "tab:blue", "-")]
+    if simulated is not None:
+        runs.append((simulated.trajectory, sim_label, "tab:orange", "--"))
+
+    course = terrain.course
+    floor.add_patch(
+        plt.Circle(
+            course.goal_xy_m,
+            course.acceptance_radius_m,
+            color="tab:green",
+            alpha=0.15,
+            label="acceptance circle",
+        )
+    )
+    floor.plot(*course.start_xy_m, "ko", markersize=7, label="start")
+    floor.plot(*course.goal_xy_m, "*", color="tab:green", markersize=14, label="goal")
+    arrow_scale = 12.0 / max(course.distance_m, 0.05)
+    for tr, label, colour, style in runs:
+        floor.plot(tr.x_m, tr.y_m, color=colour, linestyle=style, linewidth=2, label=label)
+        if len(tr.t_s):
+            marks = np.searchsorted(tr.t_s, np.arange(0.0, tr.t_s[-1] + 1e-9, 2.0))
+            marks = marks[marks < len(tr.t_s)]
+            floor.quiver(
+                tr.x_m[marks],
+                tr.y_m[marks],
+                np.cos(tr.heading_rad[marks]),
+                np.sin(tr.heading_rad[marks]),
+                color=colour,
+                angles="xy",
+                scale_units="xy",
+                scale=arrow_scale,
+                width=0.004,
+            )
+    floor.set_aspect("equal", adjustable="datalim")
+    floor.set_xlabel("x along the course (m)")
+    floor.set_ylabel("y, left (m)")
+    floor.set_title("floor path (arrows: heading every 2 s)")
+    floor.legend(loc="best", fontsize=8)
+
+    for tr, label, colour, style in runs:
+        heading_ax.plot(
+            tr.t_s, np.degrees(tr.heading_rad), color=colour, linestyle=style, label=label
+        )
+        error_ax.plot(tr.t_s, np.degrees(tr.error_rad), color=colour, linestyle=style, label=label)
+        gamma_ax.plot(
+            tr.t_s, np.degrees(tr.gamma_b_rad), color=colour, linestyle=style, label=f"γ_B {label}"
+        )
+        gamma_ax.plot(
+            tr.t_s,
+            np.degrees(tr.gamma_l_rad),
+            color="tab:purple" if colour == "tab:blue" else "tab:red",
+            linestyle=style,
+            label=f"γ_L {label}",
+        )
+    heading_ax.set_ylabel("heading (deg)")
+    error_ax.set_ylabel("error angle e (deg)")
+    gamma_ax.set_ylabel("steering offset (deg)")
+    gamma_ax.set_xlabel("time (s)")
+    heading_ax.legend(loc="best", fontsize=7)
+    gamma_ax.legend(loc="best", fontsize=7, ncol=2)
+    for ax in (heading_ax, error_ax):
+        ax.tick_params(labelbottom=False)
+
+    speed = "-" if record.speed_cm_s is None else f"{record.speed_cm_s:.2f} cm/s"
+    where = (
+        f"{record.study_name} trial {record.trial_number} repeat {record.repeat_index}"
+        if record.study_name
+        else record.kind
+    )
+    extra = ""
+    if simulated is not None and not is_sim:
+        sim_speed = simulated.speed_cm_s
+        extra = f"; simulated: {simulated.outcome}, {sim_speed:.2f} cm/s"
+    fig.suptitle(
+        f"run {record.id} ({where}) on {record.terrain_name}: {record.outcome}, {speed}{extra}"
+    )
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
