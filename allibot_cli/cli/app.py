@@ -11,6 +11,7 @@ import typer
 from allibot_cli import __version__
 from allibot_cli.cli import db, gait, terrains, tune
 from allibot_cli.cli import calibrate, track
+from allibot_cli.cli import bench
 from allibot_cli.errors import AllibotError
 
 app = typer.Typer(
@@ -45,6 +46,7 @@ app.command("tune")(tune.tune)
 app.add_typer(db.app, name="db")
 app.command("calibrate")(calibrate.calibrate)
 app.command("track")(track.track)
+app.command("bench")(bench.bench)
 
 
 def main() -> None:
