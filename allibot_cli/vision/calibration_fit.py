@@ -32,6 +32,7 @@ from allibot_cli.vision.pinhole import PinholeCamera
 
 MIN_VIEWS = 3
 MIN_TILTED_VIEWS = 2
+MIN_FLOOR_VIEWS = 2
 MIN_POINTS = 12
 NOMINAL_HFOV_DEG = 60.0
 _CALIB_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 300, 1e-12)
@@ -59,8 +60,7 @@ class BoardView:
 @dataclass
 class _Solution:
     camera: PinholeCamera
-    view_rvecs: list[np.ndarray]
-    view_tvecs: list[np.ndarray]
+    view_poses: dict[int, tuple[np.ndarray, np.ndarray]]  # view index -> board rvec, tvec
     fit_rms_px: float
 
 
@@ -135,11 +135,12 @@ def _solve_board(
     camera_height_m: float | None,
     origin_xy: tuple[float, float],
 ) -> _Solution:
-    board = board_points_like(objs[floor[0]])
+    board = np.asarray(objs[floor[0]], float)
     if tilted_ok:
         rms, k, d, rvecs, tvecs = _calibrate(objs, imgs, size, cv2.CALIB_FIX_K3)
         rvec, tvec = _floor_pose(board, rvecs, tvecs, floor, origin_xy)
-        return _Solution(PinholeCamera(k, d, rvec, tvec, size), rvecs, tvecs, rms)
+        poses = dict(enumerate(zip(rvecs, tvecs, strict=True)))
+        return _Solution(PinholeCamera(k, d, rvec, tvec, size), poses, rms)
     # Floor views only: fix the focal length, either nominally or so that the fitted camera sits
     # camera_height_m above the floor (height scales with focal length).
     fobj = [objs[i] for i in floor]
@@ -155,15 +156,8 @@ def _solve_board(
         if abs(ratio - 1) < 1e-7:
             break
         k0 = _nominal_matrix(size, k[0, 0] * ratio)
-    all_r = [np.zeros(3)] * len(objs)
-    all_t = [np.zeros(3)] * len(objs)
-    for slot, i in enumerate(floor):
-        all_r[i], all_t[i] = rvecs[slot], tvecs[slot]
-    return _Solution(cam, all_r, all_t, rms)
-
-
-def board_points_like(obj: np.ndarray) -> np.ndarray:
-    return np.asarray(obj, float).reshape(-1, 3)
+    poses = {i: (rvecs[slot], tvecs[slot]) for slot, i in enumerate(floor)}
+    return _Solution(cam, poses, rms)
 
 
 def _rigid_2d(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -178,18 +172,15 @@ def _rigid_2d(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 
 def _held_out_errors(
-    cam: PinholeCamera, views_obj, views_img, rvecs, tvecs, floor, held, train
+    cam: PinholeCamera, views_obj, views_img, poses, floor, held, train
 ) -> tuple[float, np.ndarray]:
     """Reprojection residuals (px) of held-out corners and floor residuals (m) of held-out
     floor-view corners, against the in-plane pose fitted to the training corners."""
     px_err: list[np.ndarray] = []
     floor_err: list[np.ndarray] = []
-    for i, (obj, img) in enumerate(zip(views_obj, views_img, strict=True)):
-        if i not in floor and not np.any(rvecs[i]):
-            continue
-        proj, _ = cv2.projectPoints(
-            obj[held], rvecs[i], tvecs[i], cam.camera_matrix, cam.dist_coeffs
-        )
+    for i, (rvec, tvec) in poses.items():
+        obj, img = views_obj[i], views_img[i]
+        proj, _ = cv2.projectPoints(obj[held], rvec, tvec, cam.camera_matrix, cam.dist_coeffs)
         px_err.append(np.linalg.norm(proj.reshape(-1, 2) - img[held], axis=1))
         if i in floor:
             train_xy = cam.pixel_to_floor(img[train], 0.0)
@@ -222,6 +213,11 @@ def fit_board(
     imgs = [v.corners_px for v in views]
     _, _, _, rvecs, tvecs = _calibrate(objs, imgs, image_size, cv2.CALIB_FIX_K3)
     floor = floor_views(rvecs, tvecs)
+    if len(floor) < MIN_FLOOR_VIEWS:
+        raise CalibrationError(
+            f"no views share a plane: at least {MIN_FLOOR_VIEWS} views must show the board lying "
+            "flat on the floor (in different places) to fix the floor's pose"
+        )
     tilted = len(views) - len(floor)
     notes = [f"{len(floor)} views of the board on the floor, {tilted} tilted"]
     tilted_ok = tilted >= MIN_TILTED_VIEWS
@@ -257,7 +253,7 @@ def fit_board(
         board_origin_xy,
     )
     rms_px, floor_err = _held_out_errors(
-        half.camera, objs, imgs, half.view_rvecs, half.view_tvecs, floor, held, train
+        half.camera, objs, imgs, half.view_poses, floor, held, train
     )
     full = _solve_board(objs, imgs, image_size, floor, tilted_ok, camera_height_m, board_origin_xy)
     cam = full.camera

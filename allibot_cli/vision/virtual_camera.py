@@ -28,7 +28,7 @@ import numpy as np
 
 from allibot_cli.vision.pinhole import PinholeCamera
 
-RED_BGR = (20, 10, 200)  # hue straddles 0/180 once noise is added
+RED_BGR = (18, 18, 200)  # hue 0: with any noise, pixels fall either side of 0/180
 GREEN_BGR = (40, 170, 30)
 BLUE_BGR = (190, 70, 10)
 

@@ -152,3 +152,8 @@ def test_measured_floor_points_need_camera_height_for_raised_markers(cam):
     xyz = scenes.arena_points(9, 7)
     with pytest.raises(CalibrationError, match="--camera-height-mm"):
         fit_points(cam.camera.project(xyz), xyz, SIZE, marker_height_m=0.05)
+
+
+def test_tilted_views_alone_cannot_fix_the_floor(tilted_views):
+    with pytest.raises(CalibrationError, match="lying flat on the floor"):
+        fit_board(tilted_views, SIZE, *scenes.GRID, scenes.SQUARE_M)
