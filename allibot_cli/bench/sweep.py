@@ -144,6 +144,7 @@ def _run_pool(requests: list[Any], workers: int, emit: Emit, report: SweepReport
             pass
     finally:
         signal.signal(signal.SIGINT, previous)
+        tasks.cancel_join_thread()  # studies left queued by an interrupt are not needed
     for i, p in enumerate(processes):
         if i not in seen_done and p.exitcode not in (0, 130):
             report.errors.append(f"bench worker {i}: exited with code {p.exitcode}")
@@ -206,7 +207,11 @@ def pool_process_main(tasks: Any, events: Any, parent_pid: int, index: int) -> N
     code = 0
     try:
         while not stop.is_set():
-            request = tasks.get()
+            try:
+                # A timeout, so that a stop request is seen even if the queue never fills.
+                request = tasks.get(timeout=1.0)
+            except queue_module.Empty:
+                continue
             if request is None:
                 break
             started = time.monotonic()
