@@ -10,6 +10,7 @@ import numpy as np
 
 from allibot_cli.figures._style import pyplot
 
+MAX_COLUMNS = 3
 COLOURS = {"gp": "tab:blue", "tpe": "tab:orange", "random": "tab:gray", "cmaes": "tab:green"}
 
 
@@ -113,18 +114,24 @@ def plot_boxes(result: dict[str, Any], path: Path) -> Path:
     """One panel per budget: the re-evaluated fraction of each study, per sampler and K_S."""
     plt = pyplot()
     budgets = result["settings"]["budgets"]
-    fig, axes = plt.subplots(
-        1,
-        len(budgets),
-        figsize=(max(4.0, 1.1 * len(result["curves"]) + 1.5) * len(budgets), 4.4),
+    cols = min(len(budgets), MAX_COLUMNS)
+    rows = math.ceil(len(budgets) / cols)
+    panel_width = max(3.5, 0.75 * len(result["curves"]) + 1.5)
+    fig, grid = plt.subplots(
+        rows,
+        cols,
+        figsize=(panel_width * cols, 3.6 * rows + 0.6),
         sharey=True,
         squeeze=False,
         constrained_layout=True,
     )
+    axes = grid.reshape(1, -1)
+    for ax in axes[0][len(budgets) :]:
+        ax.set_visible(False)
     sweep = [s for s in result["studies"] if s["role"] == "sweep"]
     groups = [(c["sampler"], c["seed_points"]) for c in result["curves"]]
     rng = np.random.default_rng(0)  # jitter only; the plotted values are the data
-    for i, (ax, b) in enumerate(zip(axes[0], budgets, strict=True)):
+    for i, (ax, b) in enumerate(zip(axes[0], budgets, strict=False)):
         data, labels, colours = [], [], []
         for sampler, ks in groups:
             values = [
@@ -162,8 +169,13 @@ def plot_boxes(result: dict[str, Any], path: Path) -> Path:
         ax.axhline(1.0, color="black", linewidth=0.8)
         ax.set_xticks(positions, labels, rotation=30, ha="right")
         ax.set_title(f"K_E = {b}")
-    axes[0][0].set_ylabel("re-evaluated speed of the chosen point / reference")
-    fig.suptitle(f"{result['terrain']}: where each study ended, per budget")
+    for row in grid:
+        row[0].set_ylabel("chosen point, re-evaluated / reference")
+    fig.suptitle(
+        f"{result['terrain']}: each study's chosen point, re-evaluated with fresh seeds\n"
+        "per budget K_E; one dot per seed",
+        fontsize=10,
+    )
     fig.savefig(path)
     plt.close(fig)
     return path
