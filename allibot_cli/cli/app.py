@@ -12,6 +12,7 @@ from allibot_cli import __version__
 from allibot_cli.cli import db, gait, terrains, tune
 from allibot_cli.cli import calibrate, track
 from allibot_cli.cli import bench
+from allibot_cli.cli import replay, report, runs
 from allibot_cli.errors import AllibotError
 
 app = typer.Typer(
@@ -47,6 +48,9 @@ app.add_typer(db.app, name="db")
 app.command("calibrate")(calibrate.calibrate)
 app.command("track")(track.track)
 app.command("bench")(bench.bench)
+app.command("report")(report.report)
+app.command("runs")(runs.runs)
+app.command("replay")(replay.replay)
 
 
 def main() -> None:

@@ -31,19 +31,30 @@ def plot_sim_vs_hw(
     )
     axes = np.atleast_1d(axes)
     colours = ["tab:blue", "tab:orange", "tab:purple", "tab:green"][: len(results)]
-    labels = [r.backend for r in results]
-    axes[0].bar(
+    # Two studies may share a backend: the study name tells them apart.
+    labels = [f"{r.backend}\n{r.study}" for r in results]
+    bars = axes[0].bar(
         labels,
         [r.mean_cm_s for r in results],
         yerr=[r.sd_cm_s for r in results],
         capsize=5,
         color=colours,
     )
+    # Inside the bar: above it the error bar would cross the number.
+    axes[0].bar_label(
+        bars,
+        labels=[f"{r.mean_cm_s:.2f}" for r in results],
+        label_type="center",
+        color="white",
+        fontweight="bold",
+    )
     axes[0].set_ylabel("tuned mean speed (cm/s)")
     axes[0].set_title("speed (mean ± sd)")
     # One panel per parameter: amplitudes (deg) and the period (s) do not share a scale.
     for ax, symbol in zip(axes[1:], symbols, strict=True):
-        ax.bar(labels, [r.params.get(symbol, np.nan) for r in results], color=colours)
+        values = [r.params.get(symbol, np.nan) for r in results]
+        bars = ax.bar(labels, values, color=colours)
+        ax.bar_label(bars, labels=[f"{v:.3g}" for v in values], padding=2)
         ax.set_ylabel(f"{symbol} ({units.get(symbol, '')})")
         ax.set_title(f"tuned {symbol}")
     fig.suptitle(

@@ -37,7 +37,12 @@ def write_frames(frames: list[np.ndarray], path: Path, fps: float) -> Path:
     if suffix == ".gif":
         from PIL import Image
 
-        images = [Image.fromarray(f) for f in frames]
+        # Pillow's default per-frame median-cut palette is slow; the fast octree is plenty for
+        # plots and flat-shaded renders.
+        images = [
+            Image.fromarray(f).quantize(colors=128, method=Image.Quantize.FASTOCTREE)
+            for f in frames
+        ]
         images[0].save(
             path,
             save_all=True,
@@ -212,27 +217,42 @@ def recorded_video(
     ax.plot(*course.start_xy_m, marker="o", color="black", markersize=6)
     ax.plot(tr.x_m, tr.y_m, color="0.8", linewidth=1)  # the whole path, faint
     (line,) = ax.plot([], [], color="tab:blue", linewidth=2)
-    head = ax.quiver([0], [0], [1], [0], color="tab:red", angles="xy", scale_units="xy")
+    head = ax.quiver(
+        [0],
+        [0],
+        [1],
+        [0],
+        color="tab:red",
+        angles="xy",
+        scale_units="xy",
+        scale=12.0 / max(course.distance_m, 0.05),
+        width=0.008,
+    )
     xs = [*tr.x_m, *course.goal_xy_m[:1], course.start_xy_m[0]]
     ys = [*tr.y_m, course.goal_xy_m[1], course.start_xy_m[1]]
     pad = course.acceptance_radius_m + 0.05
     ax.set_xlim(np.nanmin(xs) - pad, np.nanmax(xs) + pad)
     ax.set_ylim(np.nanmin(ys) - pad, np.nanmax(ys) + pad)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x along the course (m)")
     ax.set_ylabel("y, left (m)")
-    text = ax.set_title(title)
-    arrow_scale = 12.0 / max(course.distance_m, 0.05)
+    ax.set_title(title)
+    clock = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=10, va="top")
+    for artist in (line, head, clock):
+        artist.set_animated(True)
+    # Blitting: the static plot is drawn once, each frame redraws only the moving artists.
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
     frames = []
     for t in np.arange(0.0, float(tr.t_s[-1]) + 1e-9, 1.0 / fps):
-        k = int(np.searchsorted(tr.t_s, t, side="right"))
-        k = max(1, k)
+        k = max(1, int(np.searchsorted(tr.t_s, t, side="right")))
         line.set_data(tr.x_m[:k], tr.y_m[:k])
         head.set_offsets([[tr.x_m[k - 1], tr.y_m[k - 1]]])
         head.set_UVC([math.cos(tr.heading_rad[k - 1])], [math.sin(tr.heading_rad[k - 1])])
-        head.scale = arrow_scale
-        text.set_text(f"{title}   t = {t:5.2f} s")
-        fig.canvas.draw()
+        clock.set_text(f"t = {t:5.2f} s")
+        fig.canvas.restore_region(background)
+        for artist in (line, head, clock):
+            ax.draw_artist(artist)
         frames.append(np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy())
     plt.close(fig)
     return write_frames(frames, path, fps)
