@@ -52,7 +52,12 @@ def bench_args(course, seeds: int, *extra: str) -> list[str]:
 
 def study_rows(db) -> dict[str, dict[str, object]]:
     """Per study: complete trial count and the ids of its run rows (read with plain sqlite3)."""
+    if not db.is_file():
+        return {}
     with sqlite3.connect(db) as con:
+        tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if not {"studies", "trials", "allibot_runs"} <= tables:
+            return {}  # the bench has not created its tables yet
         complete = dict(
             con.execute(
                 "SELECT s.study_name, COUNT(t.trial_id) FROM studies s LEFT JOIN trials t "
@@ -253,3 +258,37 @@ def test_bench_refuses_bad_input_before_running(cli, tmp_path):
         cli("bench", "--terrain", str(course), "--apply", str(course)), "terrain file itself"
     )
     assert not (tmp_path / "allibot-bench.db").exists()
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_the_bench_with_a_way_to_continue(tmp_path):
+    course = short_course(tmp_path)
+    db = tmp_path / "allibot-bench.db"
+    args = ["bench", "--terrain", str(course), "--budgets", "6", "--samplers", "random"]
+    args += ["--seeds", "1", "--repeats", "1", "--reevaluate-repeats", "1"]
+    proc = subprocess.Popen(
+        [str(ALLIBOT), *args],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    wait_for(
+        lambda: any(r["complete"] >= 1 for r in study_rows(db).values()),
+        timeout=120,
+        proc=proc,
+    )
+    proc.send_signal(signal.SIGINT)  # to the bench process only: it passes it on
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("error: interrupted") and "run the same command again" in last
+    ((name, stopped),) = study_rows(db).items()
+    assert stopped["complete"] < 6
+
+    again = run_allibot(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    final = study_rows(db)
+    assert final[name]["complete"] == 6
+    assert final[name]["runs"][: len(stopped["runs"])] == stopped["runs"]
