@@ -4,12 +4,18 @@ The best observed point is the one with the highest mean speed over its repeats.
 repeats a lucky point can top that list, so allibot also reports the **robust best**: the
 visited point with the highest lower confidence bound of its mean speed,
 
-    LCB_i = mean_i - z * sigma / sqrt(n_i),      z = 1.645 (one-sided 95 %),
+    LCB_i = mean_i - z * s_i / sqrt(n_i),      z = 1.645 (one-sided 95 %),
 
-where n_i is the point's number of measured repeats and sigma is the repeat-to-repeat standard
-deviation pooled over every point with at least two repeats (a 3-sample standard deviation of
-one point is itself too noisy to trust). A point measured more often is trusted more. Without
-any repeated point there is no noise estimate; sigma is then 0 and both criteria agree.
+n_i the point's measured repeats. A 3-sample standard deviation is itself too noisy to trust
+(and a single repeat has none), so s_i is *moderated* towards the standard deviation pooled over
+every point with at least two repeats, sigma (Smyth's moderated variance, prior weight
+PRIOR_DOF = 2 degrees of freedom):
+
+    s_i^2 = ((n_i - 1) * sd_i^2 + PRIOR_DOF * sigma^2) / (n_i - 1 + PRIOR_DOF)
+
+A point whose repeats disagree, or that was measured only once, is trusted less than one whose
+repeats agree. Without any repeated point there is no noise estimate: sigma is 0 and the two
+criteria agree.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 Z_ONE_SIDED_95 = 1.645
+PRIOR_DOF = 2.0
 
 
 @dataclass(frozen=True)
@@ -59,12 +66,20 @@ def pooled_sd(points: list[PointResult]) -> float:
     return math.sqrt(sum((p.n - 1) * p.sd_cm_s**2 for p in points if p.n >= 2) / dof)
 
 
+def moderated_sd(point: PointResult, sigma: float) -> float:
+    dof = point.n - 1
+    return math.sqrt((dof * point.sd_cm_s**2 + PRIOR_DOF * sigma**2) / (dof + PRIOR_DOF))
+
+
 def best_points(points: list[PointResult], z: float = Z_ONE_SIDED_95) -> BestPoints:
     points = [p for p in points if p.n > 0]
     sigma = pooled_sd(points)
     scored = tuple(
         PointResult(
-            p.trial_number, p.params, p.speeds_cm_s, p.mean_cm_s - z * sigma / math.sqrt(p.n)
+            p.trial_number,
+            p.params,
+            p.speeds_cm_s,
+            p.mean_cm_s - z * moderated_sd(p, sigma) / math.sqrt(p.n),
         )
         for p in points
     )

@@ -90,14 +90,11 @@ def tune(
     ``on_event`` receives the workers' progress events; ``on_start(budget, complete, repeats,
     best)`` is called once before the first trial.
     """
-    import optuna
-
     from allibot_cli.backends import load_backend
     from allibot_cli.config.loading import load_terrain, terrain_text
     from allibot_cli.store import open_store, terrain_sha256
     from allibot_cli.tuning.warm_start import enqueue_points, warm_start_points
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
     emit = on_event or (lambda event: None)
     terrain = load_terrain(request.terrain)
     text = terrain_text(request.terrain)
@@ -111,6 +108,9 @@ def tune(
     points = enqueue_points(list(request.enqueue), terrain, wanted.search_space)
     study_name = request.study_name or f"{terrain.name}-{request.backend}"
 
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
     with open_store(request.url) as store:
         storage = store.optuna_storage()
         lock = StudyLock(store, study_name)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from allibot_cli.store import display_url
-from allibot_cli.tuning.best import Z_ONE_SIDED_95, PointResult
+from allibot_cli.tuning.best import PointResult
 from allibot_cli.tuning.service import TuneResult
 
 
@@ -40,8 +40,8 @@ def summary_lines(result: TuneResult) -> list[str]:
     robust = best.robust_best
     assert robust is not None
     lines.append(
-        f"robust best    {_point(robust)}  (lower bound {robust.lcb_cm_s:.2f} cm/s: "
-        f"mean - {Z_ONE_SIDED_95} x pooled sd {best.pooled_sd_cm_s:.2f} / sqrt(n))"
+        f"robust best    {_point(robust)}  (95% lower bound of its mean {robust.lcb_cm_s:.2f} "
+        f"cm/s; repeat noise {best.pooled_sd_cm_s:.2f} cm/s pooled over the study)"
     )
     return lines
 
