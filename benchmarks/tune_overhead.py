@@ -160,10 +160,12 @@ def main() -> None:
     terrain = load_terrain(args.terrain)
     text = terrain_text(args.terrain)
     settings = new_settings(terrain, terrain_sha256(text), "sim", TuneOptions())
-    with tempfile.TemporaryDirectory() as tmp:
-        with open_store(storage_url(Path(tmp) / "bench.db")) as store:
-            proposals = proposal_times(settings, store, [15, 50], args.proposals)
-            db = database_times(settings, store, terrain, text, args.rows)
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        open_store(storage_url(Path(tmp) / "bench.db")) as store,
+    ):
+        proposals = proposal_times(settings, store, [15, 50], args.proposals)
+        db = database_times(settings, store, terrain, text, args.rows)
     print(
         json.dumps(
             {
