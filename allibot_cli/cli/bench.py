@@ -14,8 +14,10 @@ from allibot_cli.cli.options import TerrainOption
 class BenchProgress:
     """One line on standard error per finished study and per re-evaluated point."""
 
-    def __init__(self) -> None:
+    def __init__(self, workers: int = 1) -> None:
+        self.workers = workers
         self.todo = self.done = 0
+        self.seconds: list[float] = []
         self.reeval_total = self.reeval_done = 0
 
     def __call__(self, event: dict[str, Any]) -> None:
@@ -32,9 +34,15 @@ class BenchProgress:
             self.done += 1
             best = "-" if event["best"] is None else f"{event['best']:.2f} cm/s"
             state = " (interrupted)" if event["interrupted"] else ""
+            self.seconds.append(event["seconds"])
+            left = self.todo - self.done
+            # Studies of one bench cost about the same; the re-evaluations come on top.
+            eta = sum(self.seconds) / len(self.seconds) * left / min(self.workers, max(left, 1))
+            eta_text = f"; about {eta / 60:.0f} min of studies left" if left else ""
             typer.echo(
                 f"[{self.done}/{self.todo}] {event['study']}: {event['complete']}/"
-                f"{event['budget']} evaluations, best {best}, {event['seconds']:.0f} s{state}",
+                f"{event['budget']} evaluations, best {best}, {event['seconds']:.0f} s"
+                f"{state}{eta_text}",
                 err=True,
             )
         elif kind == "reevaluate":
@@ -119,7 +127,7 @@ def bench(
         out=out,
         apply=apply,
     )
-    outcome = run_bench(request, emit=BenchProgress())
+    outcome = run_bench(request, emit=BenchProgress(workers))
     for note in outcome.plan.notes:
         typer.echo(note, err=True)
     for line in table_lines(outcome.result):
