@@ -17,11 +17,16 @@ from typing import Any
 import numpy as np
 
 from allibot_cli.core.gait import joint_angles
-from allibot_cli.core.guidance import PDSteering, centroid, heading, los_error
+from allibot_cli.core.guidance import PDSteering, centroid, heading, los_error, wrap_angle
 from allibot_cli.core.params import GaitParams
 from allibot_cli.core.plant import EpisodeAbort, Plant
 
 OUTCOMES = ("reached", "timeout", "fell", "lost_tracking", "aborted", "error")
+# The PD sees the LOS error through a first-order low-pass of this time constant. Marker noise
+# differentiated at the camera rate would otherwise make the D term shake the body and hips by
+# several degrees every frame (enough to swim with A_B = 0 in simulation); 0.15 s is short
+# next to a gait period of seconds, so the guidance keeps its bandwidth.
+ERROR_FILTER_S = 0.15
 # How long both markers may go unseen before the repeat is given up.
 LOST_TRACKING_S = 0.3
 
@@ -126,6 +131,8 @@ def run_episode(
     interrupted = False
     lost_since: float | None = None
     last_front = last_rear = None
+    filtered_err: float | None = None
+    alpha = dt / (ERROR_FILTER_S + dt)
     try:
         plant.reset(seed)
         while True:
@@ -164,8 +171,12 @@ def run_episode(
                 break
 
             err = los_error(last_front, last_rear, goal)
-            gamma_b = pd_body(err, t)
-            gamma_l = pd_legs(err, t)
+            if filtered_err is None:
+                filtered_err = err
+            else:
+                filtered_err = wrap_angle(filtered_err + alpha * wrap_angle(err - filtered_err))
+            gamma_b = pd_body(filtered_err, t)
+            gamma_l = pd_legs(filtered_err, t)
             rows.append((t, c[0], c[1], heading(last_front, last_rear), err, gamma_b, gamma_l))
             plant.actuate(joint_angles(t, params, gamma_b, gamma_l, plant.joint_map))
             plant.advance(dt)
