@@ -20,7 +20,7 @@ def summary_lines(result: TuneResult) -> list[str]:
     lines = [
         f"study {result.study_name} in {display_url(result.url)}: {result.complete}/{s.budget} "
         f"evaluations complete ({result.measured_repeats} repeats; sampler {s.sampler}, "
-        f"{s.seed_points} seed points, {s.repeats} repeats per point, seed {s.seed})",
+        f"K_S {s.seed_points}, K {s.repeats} per point, seed {s.seed})",
     ]
     rec = result.recovery
     if rec.failed_stale:

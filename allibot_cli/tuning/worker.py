@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from allibot_cli.tuning.claims import HEARTBEAT_ATTR, StudyLock, claim_trial
-from allibot_cli.tuning.recovery import FAIL_REASON_ATTR, HEARTBEAT_S, POINT_ATTR
+from allibot_cli.tuning.recovery import FAIL_REASON_ATTR, HEARTBEAT_S, POINT_ATTR, recover
 from allibot_cli.tuning.samplers import make_sampler, sampler_seed
 from allibot_cli.tuning.settings import StudySettings
 
@@ -144,6 +144,11 @@ class Worker:
         self.distributions = distributions_of_settings(self.settings)
         self.guard = InterruptGuard()
         self.report = WorkerReport(worker_index=spec.worker_index)
+        if spec.parent_pid is not None and self.settings.sampler == "gp":
+            # Several workers share the cores; one GP fit per worker needs no thread pool.
+            import torch
+
+            torch.set_num_threads(1)
         self.plant = load_backend(self.settings.backend).create_plant(self.terrain)
 
     def run(self) -> WorkerReport:
@@ -163,6 +168,10 @@ class Worker:
                     ),
                 )
                 if trial is None:
+                    # The budget is taken; if part of it is held by trials another worker
+                    # abandoned (it crashed), take their points over instead of leaving them.
+                    if recover(self.study, self.storage, self.lock, self.settings.budget).retried:
+                        continue
                     break
                 heartbeat.trial_id = trial._trial_id
                 try:

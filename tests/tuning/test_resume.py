@@ -22,9 +22,9 @@ BUDGET, REPEATS = 5, 3
 TUNE_FLAGS = ("--budget", str(BUDGET), "--seed-points", "2", "--repeats", str(REPEATS))
 
 
-def start_tune(tmp_path: Path, course: Path) -> subprocess.Popen:
+def start_tune(tmp_path: Path, course: Path, *more: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [str(ALLIBOT), "tune", "--terrain", str(course), "--db", "trials.db", *TUNE_FLAGS],
+        [str(ALLIBOT), "tune", "--terrain", str(course), "--db", "trials.db", *TUNE_FLAGS, *more],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -129,3 +129,30 @@ def test_ctrl_c_stops_records_aborted_and_resumes(tmp_path):
     again = run_allibot("tune", "--terrain", str(course), "--db", "trials.db", cwd=tmp_path)
     assert again.returncode == 0, again.stderr
     assert_study_consistent(url, "short-course-sim", BUDGET, REPEATS)
+
+
+@pytest.mark.slow
+def test_ctrl_c_reaches_every_worker(tmp_path):
+    course = short_course(tmp_path, timeout_s=20.0)
+    db = tmp_path / "trials.db"
+    proc = start_tune(tmp_path, course, "--workers", "2")
+    wait_until_mid_trial(proc, db, after_rows=1)
+    proc.send_signal(signal.SIGINT)  # to the main process only: it passes it on
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    assert "Traceback" not in err, err
+
+    study = optuna.load_study(study_name="short-course-sim", storage=storage_url(db))
+    assert not study.get_trials(states=(TrialState.RUNNING,))
+    workers = {t.system_attrs["allibot:pid"] for t in study.trials}
+    assert len(workers) == 2
+    for pid in workers:  # no worker left behind
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    for t in study.get_trials(states=(TrialState.FAIL,)):
+        assert t.user_attrs["fail_reason"] == "interrupted"
+    con = sqlite3.connect(db)
+    aborted = con.execute("SELECT trial_number FROM allibot_runs WHERE outcome = 'aborted'")
+    failed = {t.number for t in study.get_trials(states=(TrialState.FAIL,))}
+    assert {n for (n,) in aborted.fetchall()} <= failed
+    con.close()
