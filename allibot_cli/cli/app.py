@@ -13,6 +13,7 @@ from allibot_cli.cli import db, gait, terrains, tune
 from allibot_cli.cli import calibrate, track
 from allibot_cli.cli import bench
 from allibot_cli.cli import replay, report, runs
+from allibot_cli.cli import run
 from allibot_cli.errors import AllibotError
 
 app = typer.Typer(
@@ -51,6 +52,7 @@ app.command("bench")(bench.bench)
 app.command("report")(report.report)
 app.command("runs")(runs.runs)
 app.command("replay")(replay.replay)
+app.command("run")(run.run)
 
 
 def main() -> None:

@@ -37,12 +37,32 @@ POSITION_GAIN = 0.3
 SPAWN_CLEARANCE_M = 0.002
 
 
+def import_pybullet():
+    """Import pybullet without its build-time banner, which it prints on standard error (a
+    user error must stay one line there)."""
+    import os
+    import sys
+
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
 class SimPlant(Plant):
     """A simulated robot on one terrain; see the module docstring."""
 
     def __init__(self, terrain: Any, description: RobotDescription | None = None):
-        import pybullet
-
+        pybullet = import_pybullet()
         self._p = pybullet
         self._terrain = terrain
         self._tmp: tempfile.TemporaryDirectory[str] | None = None
