@@ -24,7 +24,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from allibot_cli.store import Store
+from allibot_cli.errors import StorageError
+from allibot_cli.store import Store, display_url
 
 HOST_ATTR = "allibot:host"
 PID_ATTR = "allibot:pid"
@@ -60,7 +61,10 @@ class StudyLock:
             finally:
                 os.close(fd)  # closing releases the flock
             return
-        raise NotImplementedError(f"no study lock for the {dialect} dialect")
+        raise StorageError(
+            f"{display_url(self.store.url)}: allibot tune needs SQLite or PostgreSQL storage "
+            f"(claiming trials among workers), not {dialect}"
+        )
 
 
 def mark_claimed(storage: Any, trial_id: int) -> None:

@@ -31,7 +31,7 @@ from allibot_cli.tuning.settings import (
     new_settings,
     resumed_settings,
 )
-from allibot_cli.tuning.worker import WorkerReport, WorkerSpec, run_worker
+from allibot_cli.tuning.worker import STOP_SIGNALS, WorkerReport, WorkerSpec, run_worker
 
 Emit = Callable[[dict[str, Any]], None]
 
@@ -219,12 +219,12 @@ def _run_workers(specs: list[WorkerSpec], emit: Emit) -> tuple[list[WorkerReport
 
     def forward_interrupt(signum: int, frame: Any) -> None:
         # Ctrl-C in a terminal reaches every worker; a signal sent to this process alone
-        # (kill -INT) is passed on, so each worker stops its plant and stores its repeat.
+        # (kill -INT, kill) is passed on, so each worker stops its plant and stores its repeat.
         for p in processes:
             if p.pid is not None and p.is_alive():
-                os.kill(p.pid, signal.SIGINT)
+                os.kill(p.pid, signum)
 
-    previous = signal.signal(signal.SIGINT, forward_interrupt)
+    previous = {sig: signal.signal(sig, forward_interrupt) for sig in STOP_SIGNALS}
     reports: dict[int, WorkerReport] = {}
     errors: list[str] = []
     try:
@@ -237,7 +237,8 @@ def _run_workers(specs: list[WorkerSpec], emit: Emit) -> tuple[list[WorkerReport
         while _drain(events, emit, reports, errors, timeout=0.5):
             pass
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     for i, p in enumerate(processes):
         if i not in reports and not any(e.startswith(f"worker {i}:") for e in errors):
             errors.append(f"worker {i}: exited with code {p.exitcode} before reporting")

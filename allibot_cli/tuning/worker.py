@@ -59,8 +59,11 @@ class TrialInterrupted(Exception):
     """Ctrl-C arrived between repeats; the last repeat is stored, the trial is cut short."""
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
 class InterruptGuard:
-    """SIGINT handler: interrupts a running repeat at once, anything else at the next check.
+    """Ctrl-C and SIGTERM: interrupt a running repeat at once, anything else at the next check.
 
     Raising KeyboardInterrupt in the middle of a database write could leave a row written and
     not accounted for; so outside a repeat Ctrl-C only sets :attr:`requested`.
@@ -78,13 +81,14 @@ class InterruptGuard:
             raise KeyboardInterrupt
 
     def install(self) -> None:
+        # SIGTERM (a plain `kill`, a batch scheduler) must stop the robot as Ctrl-C does.
         if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+            self._previous = {sig: signal.signal(sig, self._handle) for sig in STOP_SIGNALS}
 
     def uninstall(self) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
-            self._previous = None
+        for sig, previous in (self._previous or {}).items():
+            signal.signal(sig, previous)
+        self._previous = None
 
 
 class Heartbeat(threading.Thread):

@@ -96,13 +96,15 @@ def test_sigkill_mid_trial_then_rerun(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_records_aborted_and_resumes(tmp_path):
-    course = short_course(tmp_path, timeout_s=20.0)
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_stops_records_aborted_and_resumes(tmp_path, stop):
+    # A goal out of reach: every repeat runs its whole 8 s, so the stop lands mid-repeat.
+    course = short_course(tmp_path, timeout_s=8.0, goal_x_m=5.0)
     db = tmp_path / "trials.db"
     proc = start_tune(tmp_path, course)
     rows = wait_until_mid_trial(proc, db, after_rows=1)
-    time.sleep(0.15)  # the next repeat is under way (a repeat takes far longer)
-    proc.send_signal(signal.SIGINT)
+    time.sleep(0.1)  # the next repeat is under way
+    proc.send_signal(stop)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, (out, err)
     assert "Traceback" not in err, err
@@ -123,8 +125,10 @@ def test_ctrl_c_stops_records_aborted_and_resumes(tmp_path):
     ).fetchall()
     con.close()
     assert all(o in MEASURED_OUTCOMES for o, _ in outcomes[:-1])
-    assert outcomes[-1][0] == "aborted" and outcomes[-1][1] < 20.0
+    assert outcomes[-1][0] == "aborted" and outcomes[-1][1] < 8.0
     assert len(outcomes) == rows % REPEATS + 1
+    if stop == signal.SIGTERM:
+        return
 
     again = run_allibot("tune", "--terrain", str(course), "--db", "trials.db", cwd=tmp_path)
     assert again.returncode == 0, again.stderr

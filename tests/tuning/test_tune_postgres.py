@@ -41,7 +41,7 @@ def test_migrations_on_postgres(postgres_url):
 
 @pytest.mark.slow
 def test_two_workers_on_postgres_meet_the_budget(cli, tmp_path, postgres_url):
-    course = short_course(tmp_path, name="pg-course", timeout_s=3.0)
+    course = short_course(tmp_path, name="pg-course", timeout_s=6.0)
     proc = cli(
         "tune",
         "--terrain",

@@ -86,7 +86,7 @@ def test_optuna_dashboard_loads_the_file(tmp_path):
 
 @pytest.mark.slow
 def test_two_workers_share_one_sqlite_file(cli, tmp_path):
-    course = short_course(tmp_path, timeout_s=3.0)
+    course = short_course(tmp_path, timeout_s=6.0)
     proc = cli(
         "tune",
         "--terrain",
