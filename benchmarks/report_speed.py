@@ -16,6 +16,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -125,6 +128,12 @@ def build_database(url: str, studies: int, evaluations: int, repeats: int, pool)
         storage.engine.dispose()
 
 
+def _children_cpu() -> float:
+    """CPU seconds of every finished child process (the report's figure workers, the CLI)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--studies", type=int, default=5)
@@ -132,6 +141,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--pool", type=int, default=6, help="real episodes to run")
     parser.add_argument("--timeout", type=float, default=20.0, help="episode timeout (s)")
+    parser.add_argument("--keep", type=Path, help="also copy the database here")
     args = parser.parse_args()
 
     from allibot_cli.store import storage_url
@@ -147,14 +157,17 @@ def main() -> None:
 
         from allibot_cli.report import gather_report, text_table, write_report
 
-        t3 = time.perf_counter()
+        if args.keep is not None:
+            shutil.copy(db, args.keep)
+        t3, c3, k3 = time.perf_counter(), time.process_time(), _children_cpu()
         report = gather_report(url)
         text_table(report.studies)
         t4 = time.perf_counter()
         written = write_report(report, Path(tmp) / "out-inprocess")
-        t5 = time.perf_counter()
+        t5, c5, k5 = time.perf_counter(), time.process_time(), _children_cpu()
 
         allibot = Path(sys.executable).with_name("allibot")
+        k6 = _children_cpu()
         t6 = time.perf_counter()
         proc = subprocess.run(
             [str(allibot), "report", "--db", str(db), "--out", str(Path(tmp) / "out-cli")],
@@ -162,6 +175,7 @@ def main() -> None:
             text=True,
         )
         t7 = time.perf_counter()
+        cli_cpu = _children_cpu() - k6
         if proc.returncode != 0:
             raise SystemExit(proc.stderr)
         samples = sum(len(r.trajectory.t_s) for _, r in pool) / len(pool)
@@ -178,7 +192,11 @@ def main() -> None:
                     "gather_and_table_s": round(t4 - t3, 3),
                     "figures_and_documents_s": round(t5 - t4, 3),
                     "report_in_process_s": round(t5 - t3, 3),
+                    "report_in_process_cpu_s": round(c5 - c3 + k5 - k3, 3),
                     "report_cli_end_to_end_s": round(t7 - t6, 3),
+                    "report_cli_cpu_s": round(cli_cpu, 3),
+                    "load_average_1min": round(os.getloadavg()[0], 2),
+                    "cpus": os.cpu_count(),
                     "target_s": 10.0,
                     "met": (t7 - t6) < 10.0,
                 },

@@ -21,3 +21,12 @@ def pyplot():
         }
     )
     return plt
+
+
+def save(fig, path) -> None:
+    """Write ``fig`` as a PNG; fast zlib level (the default, 6, costs several times longer for
+    files barely smaller), then close it."""
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, pil_kwargs={"compress_level": 1})
+    plt.close(fig)

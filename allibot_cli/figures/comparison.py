@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from allibot_cli.figures._style import pyplot
+from allibot_cli.figures._style import pyplot, save
 
 
 @dataclass(frozen=True)
@@ -26,9 +26,8 @@ def plot_sim_vs_hw(
     """Left: tuned speed (mean +- sd) per backend. Right: the tuned parameters, grouped."""
     plt = pyplot()
     symbols = sorted({s for r in results for s in r.params})
-    fig, axes = plt.subplots(
-        1, 1 + len(symbols), figsize=(3.2 * (1 + len(symbols)), 4), constrained_layout=True
-    )
+    fig, axes = plt.subplots(1, 1 + len(symbols), figsize=(3.2 * (1 + len(symbols)), 4))
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.2, top=0.83, wspace=0.4)
     axes = np.atleast_1d(axes)
     colours = ["tab:blue", "tab:orange", "tab:purple", "tab:green"][: len(results)]
     # Two studies may share a backend: the study name tells them apart.
@@ -55,12 +54,12 @@ def plot_sim_vs_hw(
         values = [r.params.get(symbol, np.nan) for r in results]
         bars = ax.bar(labels, values, color=colours)
         ax.bar_label(bars, labels=[f"{v:.3g}" for v in values], padding=2)
+        ax.margins(y=0.12)  # room for the numbers under the title
         ax.set_ylabel(f"{symbol} ({units.get(symbol, '')})")
         ax.set_title(f"tuned {symbol}")
     fig.suptitle(
         f"{terrain}: simulation against hardware (" + ", ".join(r.study for r in results) + ")"
     )
     path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
+    save(fig, path)
     return path

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from allibot_cli.figures._style import pyplot
+from allibot_cli.figures._style import pyplot, save
 from allibot_cli.robot import BODY_IDX, HIP_IDX, JOINT_NAMES, KNEE_IDX
 
 
@@ -15,7 +15,8 @@ def plot_joint_angles(
 ) -> Path:
     """Three stacked panels (hips, knees, body) of servo angle (deg) against time (s)."""
     plt = pyplot()
-    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    fig.subplots_adjust(left=0.1, right=0.87, bottom=0.07, top=0.9, hspace=0.1)
     groups = (("Hips", HIP_IDX), ("Knees", KNEE_IDX), ("Body (head to tail)", BODY_IDX))
     for ax, (label, idx) in zip(axes, groups, strict=True):
         # Paired joints overlap exactly (hips 1 and 2, ...): dashes keep both visible.
@@ -34,6 +35,5 @@ def plot_joint_angles(
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(title)
     path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return path

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from allibot_cli.figures._style import pyplot
+from allibot_cli.figures._style import pyplot, save
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,9 @@ def plot_history(
     ``highlight`` is the ``number`` of an evaluation to ring (the reported best).
     """
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    # Fixed margins: constrained layout draws every figure twice (the report draws many).
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.92)
     x = np.array([p.number + 1 for p in points])
     mean = np.array([p.mean_cm_s for p in points])
     lo = np.array(
@@ -111,8 +113,7 @@ def plot_history(
     ax.set_title(f"{title}: optimisation history")
     ax.legend(loc="best", fontsize=8)
     path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
+    save(fig, path)
     return path
 
 
@@ -133,7 +134,8 @@ def plot_speed_vs_params(
 
     plt = pyplot()
     n = max(1, len(tuned))
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.8), sharey=True, constrained_layout=True)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.8), sharey=True)
+    fig.subplots_adjust(left=0.24 / n, right=0.9, bottom=0.15, top=0.87, wspace=0.08)
     axes = np.atleast_1d(axes)
     mean = np.array([p.mean_cm_s for p in points])
     numbers = [p.number for p in points]
@@ -165,11 +167,10 @@ def plot_speed_vs_params(
         ax.set_xlabel(f"{symbol} ({units.get(symbol, '')})")
     axes[0].set_ylabel("mean speed (cm/s)")
     if sc is not None:
-        bar = fig.colorbar(sc, ax=list(axes), label="evaluation", shrink=0.9)
+        bar = fig.colorbar(sc, cax=fig.add_axes((0.92, 0.15, 0.015, 0.72)), label="evaluation")
         bar.locator = MaxNLocator(integer=True)
         bar.update_ticks()
     fig.suptitle(f"{title}: speed against each tuned parameter")
     path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
+    save(fig, path)
     return path

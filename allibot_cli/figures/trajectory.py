@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from allibot_cli.figures._style import pyplot
+from allibot_cli.figures._style import pyplot, save
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,8 @@ def plot_paths(
 ) -> Path:
     """Top view of one or more runs; arrows show the heading every ``heading_every_s``."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.88)
     circle = plt.Circle(goal_xy, radius_m, color="tab:green", alpha=0.15, label="acceptance")
     ax.add_patch(circle)
     ax.plot(*start_xy, marker="o", color="black", markersize=8, linestyle="", label="start")
@@ -69,6 +70,5 @@ def plot_paths(
     ax.set_title(f"{title}: floor paths\n(arrows: heading every {heading_every_s:g} s; X: end)")
     ax.legend(loc="best", fontsize=8)
     path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
+    save(fig, path)
     return path

@@ -14,7 +14,7 @@ import numpy as np
 
 
 def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, path: Path) -> Path:
-    from allibot_cli.figures._style import pyplot
+    from allibot_cli.figures._style import pyplot, save
 
     plt = pyplot()
     fig = plt.figure(figsize=(13, 6.5), constrained_layout=True)
@@ -104,6 +104,5 @@ def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, p
         f"run {record.id} ({where}) on {record.terrain_name}: {record.outcome}, {speed}{extra}"
     )
     path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
+    save(fig, path)
     return path

@@ -125,6 +125,24 @@ def html_page(report: Report, figures: Sequence[Figure], made_at: str) -> str:
     return "\n".join(parts) + "\n"
 
 
+def draw_study_figures(rows: Sequence[StudyReport], out: Path) -> list[Figure]:
+    """Every study's figures; studies are drawn in parallel processes, one per core.
+
+    Drawing is matplotlib's CPU work, independent per study; forked workers inherit the
+    imported modules, so they start in milliseconds.
+    """
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    workers = min(len(rows), os.cpu_count() or 1)
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return [f for row in rows for f in study_figures(row, out)]
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+        drawn = list(pool.map(study_figures, rows, [out] * len(rows)))
+    return [f for figures in drawn for f in figures]
+
+
 def write_report(report: Report, out: Path | str) -> WrittenReport:
     """Draw every figure into ``out`` and write report.md, report.html and report.json."""
     from allibot_cli.store import json_safe
@@ -136,9 +154,7 @@ def write_report(report: Report, out: Path | str) -> WrittenReport:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UsageError(f"--out {out}: cannot create the directory ({exc.strerror})") from None
-    figures: list[Figure] = []
-    for row in report.studies:
-        figures += study_figures(row, out)
+    figures = draw_study_figures(report.studies, out)
     figures += comparison_figures(report.studies, out)
     made_at = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     md = out / "report.md"

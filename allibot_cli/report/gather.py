@@ -293,7 +293,7 @@ def gather_report(url: str, studies: Sequence[str] = ()) -> Report:
     import optuna
     from sqlalchemy import inspect
 
-    from allibot_cli.store import display_url, open_store, runs_of_study
+    from allibot_cli.store import display_url, open_store
     from allibot_cli.store.database import engine_kwargs
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -340,7 +340,7 @@ def gather_report(url: str, studies: Sequence[str] = ()) -> Report:
             with store.session() as session:
                 for name in chosen:
                     study = optuna.load_study(study_name=name, storage=storage)
-                    runs = runs_of_study(session, name)
+                    runs = _runs_light(session, name)
                     try:
                         report.studies.append(study_report(study, runs))
                     except UsageError as exc:
@@ -355,6 +355,25 @@ def gather_report(url: str, studies: Sequence[str] = ()) -> Report:
             "run `allibot tune` to continue one"
         )
     return report
+
+
+def _runs_light(session: Any, study: str) -> Sequence[Any]:
+    """A study's runs with the bulky columns loaded only when read (the trajectories of the
+    best and baseline trials, the newest run's terrain text)."""
+    from sqlalchemy import select
+    from sqlalchemy.orm import defer
+
+    from allibot_cli.store import RunRecord
+
+    stmt = (
+        select(RunRecord)
+        .where(RunRecord.study_name == study)
+        .options(
+            defer(RunRecord.trajectory), defer(RunRecord.recording), defer(RunRecord.terrain_text)
+        )
+        .order_by(RunRecord.id)
+    )
+    return session.scalars(stmt).all()
 
 
 def _check_exists(url: str) -> None:
