@@ -116,10 +116,11 @@ def track(
     course = load_terrain(terrain).course
     cal = _load_calibration(calibration, db, storage)
 
-    from allibot_cli.vision.overlay import VideoFileWriter, annotate
+    from allibot_cli.vision.overlay import annotate
     from allibot_cli.vision.source import iter_frames
     from allibot_cli.vision.tracker import Tracker
     from allibot_cli.vision.tracking_run import run_tracking
+    from allibot_cli.vision.video_file import VideoFileWriter
 
     src = source if source is not None else rig_cfg.camera.source
     cam = rig_cfg.camera

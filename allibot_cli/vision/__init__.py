@@ -9,7 +9,7 @@ Modules (each imports OpenCV itself; importing this package does not):
 - :mod:`.chessboard`, :mod:`.calibration_fit`, :mod:`.calibration` — calibrate and store;
 - :mod:`.rig` — the rig configuration (marker colours, thresholds);
 - :mod:`.markers`, :mod:`.tracker` — detect the markers and turn them into a robot pose;
-- :mod:`.overlay` — draw what was tracked onto frames.
+- :mod:`.overlay`, :mod:`.video_file` — draw what was tracked onto frames; write videos.
 """
 
 import os

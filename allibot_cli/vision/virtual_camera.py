@@ -171,10 +171,13 @@ class VirtualCamera:
         self.blur_sigma_px = float(blur_sigma_px)
         self.supersample = int(supersample)
         self._rng = np.random.default_rng(seed)
+        self._noise_bank: np.ndarray | None = None
+        self._nmap: np.ndarray | None = None
         w, h = camera.image_size
         self._floor = np.empty((h, w, 3), np.float32)
         self._floor[:] = np.asarray(floor_bgr, np.float32)
         self._gain = self._lighting_gain(w, h, float(lighting))
+        self._lit_floor = self._floor * self._gain + 0.5  # +0.5: round when cast to uint8
 
     @classmethod
     def overhead(cls, width: int = 640, height: int = 480, **kwargs) -> VirtualCamera:
@@ -209,26 +212,43 @@ class VirtualCamera:
         y1 = min(math.ceil(px[:, 1].max()) + pad + 1, h)
         return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
 
+    def _normalized_map(self) -> np.ndarray:
+        """Undistorted normalized coordinates (H+2, W+2, 2) of every pixel centre, with a
+        one-pixel border; computed once."""
+        if self._nmap is None:
+            w, h = self.camera.image_size
+            vv, uu = np.mgrid[-1 : h + 1, -1 : w + 1].astype(float)
+            n = self.camera.normalized(np.column_stack([uu.ravel(), vv.ravel()]))
+            self._nmap = n.reshape(h + 2, w + 2, 2).astype(np.float32)
+        return self._nmap
+
     def _rays(self, box: tuple[int, int, int, int]) -> np.ndarray:
-        """Floor-frame ray directions (H*ss, W*ss, 3) for supersampled points of ``box``."""
+        """Floor-frame ray directions (H*ss, W*ss, 3) for supersampled points of ``box``.
+
+        The undistortion is smooth on the scale of a pixel, so the supersampled points are
+        interpolated from the per-pixel map (to ~1e-4 px) instead of undistorted one by one.
+        """
         x0, y0, x1, y1 = box
         ss = self.supersample
-        offs = (np.arange(ss) + 0.5) / ss - 0.5
-        us = (np.arange(x0, x1)[:, None] + offs).ravel()
-        vs = (np.arange(y0, y1)[:, None] + offs).ravel()
-        uu, vv = np.meshgrid(us, vs)
-        d = self.camera.rays_floor(np.column_stack([uu.ravel(), vv.ravel()]))
-        return d.reshape(len(vs), len(us), 3)
+        # cv2.resize puts destination pixel i at source (i + 0.5) / ss - 0.5: exactly the
+        # supersample positions. The map's border keeps the interpolation inside real data.
+        src = self._normalized_map()[y0 : y1 + 2, x0 : x1 + 2]
+        big = cv2.resize(
+            src, ((x1 - x0 + 2) * ss, (y1 - y0 + 2) * ss), interpolation=cv2.INTER_LINEAR
+        )
+        n = big[ss : ss * (y1 - y0 + 1), ss : ss * (x1 - x0 + 1)].astype(float)
+        rot = self.camera.rotation
+        return n[..., :1] * rot[0] + n[..., 1:] * rot[1] + rot[2]
 
     def _pool(self, values: np.ndarray) -> np.ndarray:
         ss = self.supersample
         h, w = values.shape[0] // ss, values.shape[1] // ss
         return values.reshape(h, ss, w, ss, *values.shape[2:]).mean(axis=(1, 3))
 
-    def _paint_board(self, img: np.ndarray, board: Chessboard) -> None:
+    def _paint_board(self, img: np.ndarray, board: Chessboard) -> tuple[int, int, int, int] | None:
         box = self._bbox(board.outline_floor())
         if box is None:
-            return
+            return None
         d = self._rays(box)
         c = self.camera.centre_m
         n = board.rotation[:, 2]
@@ -258,8 +278,11 @@ class VirtualCamera:
         region = img[y0:y1, x0:x1]
         region *= (1.0 - cover)[..., None]
         region += shade[..., None]
+        return box
 
-    def _paint_marker(self, img: np.ndarray, marker: RenderedMarker) -> None:
+    def _paint_marker(
+        self, img: np.ndarray, marker: RenderedMarker
+    ) -> tuple[int, int, int, int] | None:
         a = np.linspace(0, 2 * math.pi, 24, endpoint=False)
         r = marker.radius_m
         rim = np.column_stack(
@@ -271,7 +294,7 @@ class VirtualCamera:
         )
         box = self._bbox(rim)
         if box is None:
-            return
+            return None
         d = self._rays(box)
         c = self.camera.centre_m
         s = (marker.height_m - c[2]) / d[..., 2]
@@ -282,20 +305,65 @@ class VirtualCamera:
         region = img[y0:y1, x0:x1]
         region *= 1.0 - cover
         region += cover * np.asarray(marker.bgr, np.float32)
+        return box
+
+    def _noise(self, shape: tuple[int, ...]) -> np.ndarray:
+        """A frame of Gaussian noise: a window at a random offset into a bank of two frames'
+        worth, drawn once — drawing a fresh frame of normals would cost more than the rest of
+        the rendering, and neighbouring frames still get unrelated noise at each pixel."""
+        size = int(np.prod(shape))
+        if self._noise_bank is None:
+            bank = self._rng.standard_normal(2 * size, dtype=np.float32)
+            self._noise_bank = bank * np.float32(self.noise_sigma)
+        offset = int(self._rng.integers(size))
+        return self._noise_bank[offset : offset + size].reshape(shape)
+
+    def _merged_regions(self, boxes: list[tuple[int, int, int, int]]) -> list[list[int]]:
+        """Painted boxes grown by the blur's reach, overlapping ones merged (so no pixel is
+        blurred twice)."""
+        pad = int(np.ceil(3 * self.blur_sigma_px)) + 1 if self.blur_sigma_px > 0 else 0
+        w, h = self.camera.image_size
+        regions = [
+            [max(x0 - pad, 0), max(y0 - pad, 0), min(x1 + pad, w), min(y1 + pad, h)]
+            for x0, y0, x1, y1 in boxes
+        ]
+        merged = True
+        while merged:
+            merged = False
+            for i in range(len(regions)):
+                for j in range(i + 1, len(regions)):
+                    a, b = regions[i], regions[j]
+                    if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]:
+                        regions[i] = [
+                            min(a[0], b[0]),
+                            min(a[1], b[1]),
+                            max(a[2], b[2]),
+                            max(a[3], b[3]),
+                        ]
+                        del regions[j]
+                        merged = True
+                        break
+                if merged:
+                    break
+        return regions
 
     def render(
         self, markers: Sequence[RenderedMarker] = (), board: Chessboard | None = None
     ) -> np.ndarray:
         """One BGR uint8 frame of the floor with ``board`` (if any) and ``markers`` on it."""
-        img = self._floor.copy()
-        if board is not None:
-            self._paint_board(img, board)
-        for marker in markers:
-            self._paint_marker(img, marker)
-        if self.blur_sigma_px > 0:
-            img = cv2.GaussianBlur(img, (0, 0), self.blur_sigma_px)
-        img *= self._gain
+        albedo = self._floor.copy()
+        boxes = [self._paint_board(albedo, board)] if board is not None else []
+        boxes += [self._paint_marker(albedo, m) for m in markers]
+        out = self._lit_floor.copy()
+        # The bare floor is uniform, so blur and lighting only need redoing where objects are.
+        for x0, y0, x1, y1 in self._merged_regions([b for b in boxes if b is not None]):
+            region = albedo[y0:y1, x0:x1]
+            if self.blur_sigma_px > 0:
+                region = cv2.GaussianBlur(
+                    region, (0, 0), self.blur_sigma_px, borderType=cv2.BORDER_REPLICATE
+                )
+            out[y0:y1, x0:x1] = region * self._gain[y0:y1, x0:x1] + 0.5
         if self.noise_sigma > 0:
-            noise = self._rng.standard_normal(img.shape, dtype=np.float32)
-            img += self.noise_sigma * noise
-        return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+            out += self._noise(out.shape)
+        np.clip(out, 0, 255, out=out)
+        return out.astype(np.uint8)

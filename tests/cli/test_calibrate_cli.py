@@ -94,6 +94,7 @@ def test_calibrate_live_from_the_virtual_camera_stream(cli, view_frames):
     assert "stored as calibration #1" in proc.stdout
 
 
+@pytest.mark.slow
 def test_no_chessboard_in_any_view(cli, tmp_path, cam):
     d = tmp_path / "empty"
     d.mkdir()

@@ -89,6 +89,7 @@ def test_track_prints_each_frame_of_a_recording(cli, tmp_path, cal_file, path_fr
     assert "3 frames over" in proc.stdout
 
 
+@pytest.mark.slow
 def test_track_uses_the_newest_stored_calibration_and_refuses_unknown_ids(
     cli, tmp_path, cal_file, path_frames
 ):
