@@ -58,8 +58,8 @@ def plot_history(
     """
     plt = pyplot()
     # Fixed margins: constrained layout draws every figure twice (the report draws many).
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.92)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.25, top=0.92)
     x = np.array([p.number + 1 for p in points])
     mean = np.array([p.mean_cm_s for p in points])
     lo = np.array(
@@ -111,7 +111,8 @@ def plot_history(
     if len(x) <= 30:
         ax.set_xticks(x)
     ax.set_title(f"{title}: optimisation history")
-    ax.legend(loc="best", fontsize=8)
+    # Below the axes: inside, it would hide the points of a long study.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=4, fontsize=8, frameon=False)
     path = Path(path)
     save(fig, path)
     return path
