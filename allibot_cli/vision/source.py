@@ -230,8 +230,13 @@ def iter_frames(
     max_age_s: float | None = None,
 ) -> Iterator[tuple[np.ndarray, float]]:
     """Frames and their times in seconds from the first: every frame of a recording, or the
-    newest frame each time for a live source (until its stream ends)."""
+    newest frame each time for a live source (until its stream ends). The source is opened
+    here, so a bad one fails before the first frame is asked for."""
     stream = open_source(source, open_timeout_s=open_timeout_s, read_timeout_s=read_timeout_s)
+    return _frames_of(stream, max_age_s)
+
+
+def _frames_of(stream, max_age_s: float | None) -> Iterator[tuple[np.ndarray, float]]:
     try:
         if isinstance(stream, RecordedFrames):
             yield from stream

@@ -150,3 +150,40 @@ def test_usage_errors(cli):
         cli("calibrate", "--grid", "8x6", "--square-mm", "40", "--images", "."), "180"
     )
     assert_user_error(cli("calibrate", "--grid", "9x6", "--images", "."), "--square-mm")
+
+
+def test_calibrate_from_measured_points(cli, tmp_path, cam):
+    xyz = scenes.arena_points(9, 7)
+    xyz[::3, 2] = 0.3  # some points measured on top of a 30 cm box
+    px = cam.camera.project(xyz)
+    lines = ["u_px,v_px,x_m,y_m,z_m"] + [
+        f"{u:.3f},{v:.3f},{x},{y},{z}" for (u, v), (x, y, z) in zip(px, xyz, strict=True)
+    ]
+    (tmp_path / "pts.csv").write_text("\n".join(lines) + "\n")
+    proc = cli(
+        "calibrate",
+        "--points",
+        "pts.csv",
+        "--image-size",
+        "800x600",
+        "--marker-height-mm",
+        "50",
+        "--export",
+        "pts.yaml",
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "(points, 0 views, 63 points)" in proc.stdout
+    from allibot_cli.vision.calibration import load_calibration_file
+
+    cal = load_calibration_file(tmp_path / "pts.yaml")
+    truth = scenes.arena_points(height_m=0.05)
+    err = np.linalg.norm(cal.pixel_to_floor(cam.camera.project(truth)) - truth[:, :2], axis=1)
+    assert err.max() < 0.005
+
+    (tmp_path / "bad.csv").write_text("u,v,x,y\n1,2,3,4\n")
+    assert_user_error(
+        cli("calibrate", "--points", "bad.csv", "--image-size", "800x600"),
+        "bad.csv",
+        "missing column(s) u_px, v_px, x_m, y_m",
+    )
+    assert_user_error(cli("calibrate", "--points", "pts.csv"), "--image-size")
