@@ -14,6 +14,7 @@ from allibot_cli.cli import calibrate, track
 from allibot_cli.cli import bench
 from allibot_cli.cli import replay, report, runs
 from allibot_cli.cli import run
+from allibot_cli.cli import emulate
 from allibot_cli.errors import AllibotError
 
 app = typer.Typer(
@@ -53,6 +54,8 @@ app.command("report")(report.report)
 app.command("runs")(runs.runs)
 app.command("replay")(replay.replay)
 app.command("run")(run.run)
+app.command("emulate")(emulate.emulate)
+app.command("emulate-reset")(emulate.emulate_reset)
 
 
 def main() -> None:

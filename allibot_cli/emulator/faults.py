@@ -3,12 +3,16 @@ corrupted serial frames.
 
 A ``--faults`` spec is a comma-separated list of ``name=value``::
 
-    drop=0.05,dup=0.05,corrupt=0.01,delay=0.02,delay_ms=80
+    drop=0.05,dup=0.05,corrupt=0.01,delay=0.02,delay_ms=80,camera_dropout=0.01
 
 ``drop``, ``dup``, ``corrupt`` and ``delay`` are probabilities per frame (per radio packet),
 drawn independently; ``delay_ms`` is how late a delayed frame arrives (default 100 ms, so it
 lands behind newer frames, as a late radio retry does). A corrupted frame has one byte
 replaced by a different random value, which CRC-16/CCITT always detects.
+
+``camera_dropout`` is the probability, per camera frame, that the overhead camera stops
+delivering for ``camera_dropout_ms`` (default 500 ms, longer than the host's 300 ms
+lost-tracking limit); the virtual camera applies it (:mod:`~allibot_cli.emulator.camera_view`).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from dataclasses import dataclass, fields
 from allibot_cli.errors import UsageError
 from allibot_cli.link.protocol import CRC_LEN, HEADER_LEN, START_BYTE
 
-_PROBABILITIES = ("drop", "dup", "corrupt", "delay")
+_PROBABILITIES = ("drop", "dup", "corrupt", "delay", "camera_dropout")
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,8 @@ class FaultSpec:
     corrupt: float = 0.0
     delay: float = 0.0
     delay_ms: float = 100.0
+    camera_dropout: float = 0.0
+    camera_dropout_ms: float = 500.0
 
     @classmethod
     def parse(cls, spec: str | None, option: str = "--faults") -> FaultSpec:
@@ -51,8 +57,8 @@ class FaultSpec:
                 raise UsageError(f"{option}: {name}={raw.strip()!r} is not a number") from None
             if name in _PROBABILITIES and not 0.0 <= value <= 1.0:
                 raise UsageError(f"{option}: {name}={raw.strip()} is not a probability in [0, 1]")
-            if name == "delay_ms" and not 0.0 < value <= 10000.0:
-                raise UsageError(f"{option}: delay_ms={raw.strip()} must be in (0, 10000]")
+            if name in ("delay_ms", "camera_dropout_ms") and not 0.0 < value <= 10000.0:
+                raise UsageError(f"{option}: {name}={raw.strip()} must be in (0, 10000]")
             values[name] = value
         return cls(**values)
 
@@ -64,6 +70,8 @@ class FaultSpec:
         active = [f"{n}={getattr(self, n):g}" for n in _PROBABILITIES if getattr(self, n) > 0]
         if self.delay > 0:
             active.append(f"delay_ms={self.delay_ms:g}")
+        if self.camera_dropout > 0:
+            active.append(f"camera_dropout_ms={self.camera_dropout_ms:g}")
         return ",".join(active) or "none"
 
 

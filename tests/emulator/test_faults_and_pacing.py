@@ -22,7 +22,10 @@ def test_fault_spec_parses_the_documented_form():
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        ("lose=0.1", "unknown fault 'lose'; allowed: drop, dup, corrupt, delay, delay_ms"),
+        (
+            "lose=0.1",
+            "unknown fault 'lose'; allowed: drop, dup, corrupt, delay, delay_ms, camera_dropout",
+        ),
         ("drop=1.5", "drop=1.5 is not a probability in [0, 1]"),
         ("drop", "'drop' is not name=value"),
         ("dup=lots", "dup='lots' is not a number"),

@@ -1,0 +1,173 @@
+"""A virtual rig for the hardware tests: the emulator (real pty, real HTTP) and a short course.
+
+Real time is expensive, so the course is short (the goal 0.3 m ahead, a 0.15 m circle) and
+the gait a brisk one; the camera is 640x480.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from allibot_cli.config.loading import load_terrain, terrain_text
+
+FAST_GAIT = {"A_K": 25.0, "A_B": 20.0, "T": 2.0}
+
+
+def short_course(tmp_path: Path, name: str = "hw-short", **course: Any) -> Path:
+    """flat-high-friction with a 0.3 m course, a brisk search space, one repeat per point."""
+    data = yaml.safe_load(terrain_text("flat-high-friction"))
+    data["name"] = name
+    data["course"].update(
+        {"goal_xy_m": [0.3, 0.0], "acceptance_radius_m": 0.15, "timeout_s": 15.0, **course}
+    )
+    data["search_space"]["tuned"] = {
+        "A_K": {"low": 24, "high": 28},
+        "A_B": {"low": 18, "high": 22},
+        "T": {"low": 1.9, "high": 2.2},
+    }
+    data["baseline"] = dict(FAST_GAIT)
+    data["evaluation"]["repeats"] = 1
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def course_config(path: Path):
+    return load_terrain(str(path))
+
+
+def truth_calibration(view, marker_height_m: float):
+    """The virtual camera's own model as a stored-style calibration (id 1)."""
+    from allibot_cli.vision.calibration import FloorCalibration
+
+    c = view.camera.camera
+    return FloorCalibration(
+        id=1,
+        method="points",
+        image_width_px=c.image_size[0],
+        image_height_px=c.image_size[1],
+        camera_matrix=c.camera_matrix.tolist(),
+        dist_coeffs=c.dist_coeffs.tolist(),
+        rvec=c.rvec.tolist(),
+        tvec=c.tvec.tolist(),
+        marker_height_m=marker_height_m,
+        parallax_corrected=True,
+        rms_px=0.0,
+        fit_rms_px=0.0,
+        floor_error_mean_mm=0.0,
+        floor_error_max_mm=0.0,
+        views=0,
+        points=0,
+    )
+
+
+class InProcessEmulator:
+    """`allibot emulate`'s parts in this process: VirtualAlliBot, CameraView, EmulatorServer."""
+
+    def __init__(self, terrain, *, faults: str | None = None, seed: int = 0):
+        from allibot_cli.emulator.camera_view import CameraView
+        from allibot_cli.emulator.control_server import EmulatorServer
+        from allibot_cli.emulator.faults import FaultSpec
+        from allibot_cli.emulator.virtual_robot import VirtualAlliBot
+
+        self.robot = VirtualAlliBot(
+            terrain, baud=57600, faults=FaultSpec.parse(faults), seed=seed
+        ).start()
+        self.view = CameraView(self.robot, seed=seed)
+        self.server = EmulatorServer(self.robot, self.view).start()
+        self.calibration = truth_calibration(self.view, self.robot.marker_height_m)
+
+    @property
+    def base_url(self) -> str:
+        return self.server.base_url
+
+    def reset_command(self) -> str:
+        return f"{emulate_reset_cli()} --port {self.server.port}"
+
+    def close(self) -> None:
+        self.server.stop()
+        self.robot.close()
+
+
+def emulate_reset_cli() -> str:
+    from tests.conftest import ALLIBOT
+
+    return f"{ALLIBOT} emulate-reset"
+
+
+def post(base_url: str, path: str) -> dict:
+    req = urllib.request.Request(base_url + path, method="POST")
+    with urllib.request.urlopen(req, timeout=10) as r:
+        return json.load(r)
+
+
+def get_json(base_url: str, path: str) -> dict:
+    with urllib.request.urlopen(base_url + path, timeout=10) as r:
+        return json.load(r)
+
+
+def wait_until(predicate, timeout_s: float = 5.0, poll_s: float = 0.02) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()
+
+
+def marker_errors_m(recording: dict, truth_frames: list[list[float]]) -> np.ndarray:
+    """For each frame the host used, the larger of its two markers' distance from where the
+    emulator drew them in the newest frame rendered before the host received it."""
+    truth = np.asarray(truth_frames, float)
+    times, drawn = truth[:, 1], truth[:, 2:]
+    frames = recording["frames"]
+    errors = []
+    for t, front, rear in zip(
+        frames["monotonic_s"], frames["front_xy"], frames["rear_xy"], strict=True
+    ):
+        if front is None or rear is None:
+            continue
+        i = int(np.searchsorted(times, t)) - 1
+        errors.append(
+            max(
+                float(np.linalg.norm(np.asarray(front) - drawn[i, :2])),
+                float(np.linalg.norm(np.asarray(rear) - drawn[i, 2:])),
+            )
+        )
+    return np.asarray(errors)
+
+
+def start_emulate_cli(args: list[str], cwd: Path) -> tuple[subprocess.Popen, dict[str, str]]:
+    """Start `allibot emulate` and read the lines it prints before running."""
+    import os
+
+    from tests.conftest import ALLIBOT
+
+    proc = subprocess.Popen(
+        [str(ALLIBOT), "emulate", *args],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    info: dict[str, str] = {}
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not {"serial", "camera", "reset"} <= set(info):
+        line = proc.stdout.readline()
+        if not line:
+            break
+        key, _, value = line.partition(": ")
+        info[key.strip()] = value.strip()
+    if not {"serial", "camera", "reset"} <= set(info):
+        proc.kill()
+        raise AssertionError(f"allibot emulate did not start: {info} {proc.stderr.read()}")
+    return proc, info
