@@ -104,6 +104,15 @@ class MarkerDetector:
         if n < 2:
             return None
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        bx, by, bw, bh = stats[best, :4]
+        clipped = (
+            (bx == 0 and x0 > 0)
+            or (by == 0 and y0 > 0)
+            or (bx + bw == x1 - x0 and x1 < fw)
+            or (by + bh == y1 - y0 and y1 < fh)
+        )
+        if clipped:  # the marker ran past the window: its centroid would be biased
+            return None
         m = cv2.moments((labels == best).astype(np.uint8), binaryImage=True)
         area = m["m00"]
         cx, cy = m["m10"] / area, m["m01"] / area

@@ -107,3 +107,19 @@ def test_goal_falls_back_to_the_course_goal_when_its_marker_is_absent(cam):
     assert tr.robot_seen and not tr.goal_seen
     assert tuple(tr.goal_xy) == (1.0, 0.2)
     assert tr.observation().goal_xy is None  # the episode loop then uses the course's goal
+
+
+def test_a_marker_half_out_of_the_window_is_measured_whole(cam):
+    rig = load_rig()
+    det = MarkerDetector(rig)
+    det.detect(cam.render(scenes.robot_markers(np.array([0.0, 0.0]), 0.0)))
+    # Move by about one window: the windowed search would only see part of each marker.
+    a, b = cam.camera.project([[0.0, 0.0, 0.05], [0.1, 0.0, 0.05]])
+    px_per_m = np.linalg.norm(b - a) / 0.1
+    # A small cap of each marker past the window's edge: still round enough to pass as seen.
+    step = (rig.detection.search_window_px - 0.6 * 0.025 * px_per_m) / px_per_m
+    moved = scenes.robot_markers(np.array([step, 0.0]), 0.0)
+    d = det.detect(cam.render(moved))
+    truth = cam.camera.project([[*m.xy_m, m.height_m] for m in moved])
+    assert np.linalg.norm(d["front"].xy_px - truth[0]) < 0.3
+    assert np.linalg.norm(d["rear"].xy_px - truth[1]) < 0.3
