@@ -10,7 +10,7 @@ import typer
 from allibot_cli.errors import UsageError
 
 DbOption = Annotated[
-    str | None, typer.Option("--db", help="The SQLite trial database [default: allibot.db].")
+    str | None, typer.Option("--db", help="The SQLite trial database (default allibot.db).")
 ]
 StorageOption = Annotated[
     str | None,
@@ -96,8 +96,7 @@ def calibrate(
 ) -> None:
     """Calibrate the camera with a chessboard on the floor (or measured points) and store it.
 
-    Views of the board held at varied tilts pin the focal length, which the parallax
-    correction of raised markers needs; with floor views only, give --camera-height-mm.
+    Add views of the board held tilted, or give --camera-height-mm, for raised markers.
     """
     from allibot_cli.store import open_store, storage_url
     from allibot_cli.store.calibrations import list_calibrations, save_calibration

@@ -80,12 +80,14 @@ def track(
         str | None,
         typer.Option(
             help="Device index, video file, image folder or http/rtsp URL "
-            "[default: the rig's camera.source]."
+            "(default: the rig's camera.source)."
         ),
     ] = None,
     calibration: Annotated[
         str | None,
-        typer.Option(help="A stored calibration id, or a calibration YAML [default: newest]."),
+        typer.Option(
+            help="A stored calibration id, or a calibration YAML (default: the newest stored)."
+        ),
     ] = None,
     csv_path: Annotated[
         Path | None, typer.Option("--csv", help="Write one row per frame to this CSV file.")
@@ -100,8 +102,10 @@ def track(
     db: DbOption = None,
     storage: StorageOption = None,
 ) -> None:
-    """Print per frame (or write as CSV) both markers in floor metres, the centroid, the heading
-    and the goal; then the detection rate and frames per second."""
+    """Follow the robot: per frame its markers, centroid, heading and goal on the floor.
+
+    Prints a line per frame (or writes --csv), then the detection rate and frames per second.
+    """
     from allibot_cli.config import load_terrain
     from allibot_cli.vision.rig import load_rig
 
