@@ -187,3 +187,22 @@ def test_calibrate_from_measured_points(cli, tmp_path, cam):
         "missing column(s) u_px, v_px, x_m, y_m",
     )
     assert_user_error(cli("calibrate", "--points", "pts.csv"), "--image-size")
+
+
+@pytest.mark.slow
+def test_a_calibration_worse_than_the_rig_allows_is_refused_unless_forced(
+    cli, tmp_path, view_frames
+):
+    d = tmp_path / "few"
+    d.mkdir()
+    for i in (0, 1, 2, 3, 10, 11, 12, 13):  # four floor views, four tilted
+        cv2.imwrite(str(d / f"{i:02d}.png"), view_frames[i])
+    rig = yaml.safe_load((scenes.RIGS_DIR / "default.yaml").read_text())
+    rig["calibration"] = {"max_rms_px": 1.0, "max_floor_error_mm": 0.01}
+    (tmp_path / "strict.yaml").write_text(yaml.safe_dump(rig))
+    args = ["calibrate", *GRID, "--images", str(d), "--rig", "strict.yaml"]
+    assert_user_error(cli(*args), "calibration refused", "> 0.01 mm", "--force")
+    assert not (tmp_path / "allibot.db").exists() or "#" not in cli("calibrate", "--list").stdout
+    forced = cli(*args, "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert "stored as calibration #1" in forced.stdout

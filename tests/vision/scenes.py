@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -17,6 +18,7 @@ from allibot_cli.vision.virtual_camera import (
     VirtualCamera,
 )
 
+RIGS_DIR = Path(__file__).resolve().parents[2] / "configs" / "rigs"
 WIDTH, HEIGHT = 800, 600
 GRID = (9, 6)
 SQUARE_M = 0.04
