@@ -1,8 +1,8 @@
 """The replay figure: the run on the floor and its guidance signals over time.
 
-Left, the floor: start, goal, acceptance circle and the stored path (with the simulated one when
-there is one). Right, over time: heading, line-of-sight error angle, and the steering offsets
-gamma_B (body) and gamma_L (legs), stored solid and simulated dashed.
+Left, the floor: start, goal, acceptance circle and the stored path (with the simulated one
+when there is one). Right, over time, one panel each: heading, line-of-sight error angle, and
+the steering offsets gamma_B (body) and gamma_L (legs); stored solid, simulated dashed.
 """
 
 from __future__ import annotations
@@ -17,12 +17,13 @@ def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, p
     from allibot_cli.figures._style import pyplot, save
 
     plt = pyplot()
-    fig = plt.figure(figsize=(13, 6.5), constrained_layout=True)
-    grid = fig.add_gridspec(3, 2, width_ratios=(1.15, 1.0))
+    fig = plt.figure(figsize=(13, 7.5), constrained_layout=True)
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.15, 1.0))
     floor = fig.add_subplot(grid[:, 0])
     heading_ax = fig.add_subplot(grid[0, 1])
     error_ax = fig.add_subplot(grid[1, 1], sharex=heading_ax)
-    gamma_ax = fig.add_subplot(grid[2, 1], sharex=heading_ax)
+    body_ax = fig.add_subplot(grid[2, 1], sharex=heading_ax)
+    legs_ax = fig.add_subplot(grid[3, 1], sharex=heading_ax)
 
     is_sim = record.backend == "sim"
     stored_label = f"stored ({record.backend})"
@@ -66,29 +67,23 @@ def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, p
     floor.set_title("floor path (arrows: heading every 2 s)")
     floor.legend(loc="best", fontsize=8)
 
-    for tr, label, colour, style in runs:
-        heading_ax.plot(
-            tr.t_s, np.degrees(tr.heading_rad), color=colour, linestyle=style, label=label
-        )
-        error_ax.plot(tr.t_s, np.degrees(tr.error_rad), color=colour, linestyle=style, label=label)
-        gamma_ax.plot(
-            tr.t_s, np.degrees(tr.gamma_b_rad), color=colour, linestyle=style, label=f"γ_B {label}"
-        )
-        gamma_ax.plot(
-            tr.t_s,
-            np.degrees(tr.gamma_l_rad),
-            color="tab:purple" if colour == "tab:blue" else "tab:red",
-            linestyle=style,
-            label=f"γ_L {label}",
-        )
-    heading_ax.set_ylabel("heading (deg)")
-    error_ax.set_ylabel("error angle e (deg)")
-    gamma_ax.set_ylabel("steering offset (deg)")
-    gamma_ax.set_xlabel("time (s)")
+    # One signal per panel, the same colour per run in every panel (legend in the first).
+    panels = (
+        (heading_ax, "heading_rad", "heading (deg)"),
+        (error_ax, "error_rad", "error angle e (deg)"),
+        (body_ax, "gamma_b_rad", "γ_B, body (deg)"),
+        (legs_ax, "gamma_l_rad", "γ_L, legs (deg)"),
+    )
+    for ax, key, ylabel in panels:
+        for tr, label, colour, style in runs:
+            ax.plot(
+                tr.t_s, np.degrees(getattr(tr, key)), color=colour, linestyle=style, label=label
+            )
+        ax.set_ylabel(ylabel)
+        if ax is not legs_ax:
+            ax.tick_params(labelbottom=False)
+    legs_ax.set_xlabel("time (s)")
     heading_ax.legend(loc="best", fontsize=7)
-    gamma_ax.legend(loc="best", fontsize=7, ncol=2)
-    for ax in (heading_ax, error_ax):
-        ax.tick_params(labelbottom=False)
 
     speed = "-" if record.speed_cm_s is None else f"{record.speed_cm_s:.2f} cm/s"
     where = (

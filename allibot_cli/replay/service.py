@@ -151,6 +151,13 @@ def check_terrain(record: Any, terrain: str | None) -> TerrainCheck:
 
     candidates: list[str] = []
     if terrain is not None:
+        names = builtin_terrain_names()
+        is_path = Path(terrain).suffix in {".yaml", ".yml"} or "/" in terrain
+        if not is_path and terrain not in names:
+            raise UsageError(
+                f"--terrain {terrain!r}: not a terrain file (.yaml) nor a built-in terrain; "
+                f"built-in: {', '.join(names)}"
+            )
         candidates = [terrain]
     elif record.terrain_name in builtin_terrain_names():
         candidates = [record.terrain_name]
@@ -259,6 +266,11 @@ def replay(request: ReplayRequest) -> ReplayResult:
         )
     if request.video is not None:
         result.video = request.video
+    if not simulate and request.plot is None:
+        result.notes.append(
+            "a recorded run is not simulated: give --plot FILE.png to draw it, "
+            "--backend sim to set it beside its simulation"
+        )
     if request.plot is not None:
         from allibot_cli.replay.plot import plot_replay
 

@@ -181,6 +181,8 @@ def test_a_recorded_run_becomes_an_animated_floor_plot(hardware_db, tmp_path):
         (["1", "--video", "run.avi"], ["--video run.avi", "FILE.mp4 or FILE.gif"]),
         (["1", "--plot", "run.jpg"], ["--plot run.jpg", "FILE.png"]),
         (["1", "--backend", "hw"], ["--backend 'hw'", "allowed: sim"]),
+        (["1", "--terrain", "gone.yaml"], ["--terrain gone.yaml: no such terrain file"]),
+        (["1", "--terrain", "nowhere"], ["--terrain 'nowhere'", "flat-high-friction"]),
     ],
 )
 def test_bad_replay_requests_get_one_line(tuned_study, tmp_path, args, fragments):  # noqa: F811

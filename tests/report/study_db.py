@@ -1,7 +1,8 @@
 """One real small sim study shared by the report, replay and runs tests (built once a session).
 
 `allibot tune` on a 0.4 m course with 8 s episodes: budget 4 with the terrain's hand-tuned
-baseline queued first, 2 seed points, 2 repeats per point.
+baseline queued first, 2 seed points, 2 repeats per point; and a second study of 3 evaluations
+with 1 repeat and no hand-tuned point.
 """
 
 from __future__ import annotations
@@ -17,6 +18,10 @@ from tests.conftest import run_allibot
 
 STUDY = "report-course-sim"
 BUDGET, SEED_POINTS, REPEATS = 4, 2, 2
+# A second study of the same course without the hand-tuned point: its baseline is the mean of
+# its random seed points.
+RANDOM_STUDY = "report-course-random"
+RANDOM_BUDGET = 3
 
 
 @dataclass(frozen=True)
@@ -58,6 +63,12 @@ def build_study(directory: Path) -> TunedStudy:
         "baseline",
         cwd=directory,
     )
+    assert proc.returncode == 0, proc.stderr
+    proc = run_allibot(
+        "tune", "--terrain", str(terrain), "--db", str(db), "--study", RANDOM_STUDY,
+        "--budget", str(RANDOM_BUDGET), "--repeats", "1", "--seed", "5",
+        cwd=directory,
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     _BUILT["study"] = TunedStudy(directory, db, terrain)
     return _BUILT["study"]

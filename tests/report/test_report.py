@@ -18,7 +18,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.report.study_db import BUDGET, REPEATS, STUDY, tuned_study  # noqa: F401
+from tests.report.study_db import (  # noqa: F401
+    BUDGET,
+    RANDOM_BUDGET,
+    RANDOM_STUDY,
+    REPEATS,
+    SEED_POINTS,
+    STUDY,
+    tuned_study,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -33,7 +41,7 @@ def mean_sd(values: list[float]) -> tuple[float, float]:
     return m, sd
 
 
-def expected_row(db: Path, study: str) -> dict:
+def expected_row(db: Path, study: str, seed_points: int = SEED_POINTS) -> dict:
     con = sqlite3.connect(db)
     (study_id,) = con.execute(
         "SELECT study_id FROM studies WHERE study_name = ?", (study,)
@@ -71,19 +79,26 @@ def expected_row(db: Path, study: str) -> dict:
 
     repeated = [v for v in speeds.values() if len(v) >= 2]
     dof = sum(len(v) - 1 for v in repeated)
-    sigma = math.sqrt(sum((len(v) - 1) * mean_sd(v)[1] ** 2 for v in repeated) / dof)
+    sigma = math.sqrt(sum((len(v) - 1) * mean_sd(v)[1] ** 2 for v in repeated) / dof) if dof else 0
     lcb = {n: mean_sd(v)[0] - Z * sigma / math.sqrt(len(v)) for n, v in speeds.items()}
     best = max(lcb, key=lambda n: (lcb[n], -n))
-    (baseline_trial,) = [n for n, o in origin.items() if o == "baseline"]
     tuned = mean_sd(speeds[best])
-    baseline = mean_sd(speeds[baseline_trial])
+    hand = [n for n, o in origin.items() if o == "baseline"]
+    if hand:
+        baseline_trials = hand
+        baseline = mean_sd([v for n in hand for v in speeds[n]])
+    else:  # the random seed points: the first K_S complete trials the sampler proposed
+        numbers = [n for _, n in trials]
+        baseline_trials = [n for n in numbers[:seed_points] if n not in origin]
+        baseline = mean_sd([mean_sd(speeds[n])[0] for n in baseline_trials])
     return {
         "evaluations": len(trials),
         "tuned_trial": best,
         "tuned": tuned,
         "tuned_n": len(speeds[best]),
         "tuned_params": params[best],
-        "baseline_trial": baseline_trial,
+        "baseline_source": "hand-tuned" if hand else "random seed points",
+        "baseline_trials": baseline_trials,
         "baseline": baseline,
         "factor": tuned[0] / baseline[0],
     }
@@ -99,23 +114,33 @@ def report_run(tuned_study, tmp_path_factory):  # noqa: F811
     return proc, out
 
 
-def test_the_table_equals_what_the_database_holds(tuned_study, report_run):  # noqa: F811
+@pytest.mark.parametrize(
+    ("study", "budget", "repeats"), [(STUDY, BUDGET, REPEATS), (RANDOM_STUDY, RANDOM_BUDGET, 1)]
+)
+def test_the_table_equals_what_the_database_holds(
+    tuned_study,  # noqa: F811
+    report_run,
+    study,
+    budget,
+    repeats,
+):
     proc, out = report_run
-    want = expected_row(tuned_study.db, STUDY)
-    assert want["evaluations"] == BUDGET
+    want = expected_row(tuned_study.db, study)
+    assert want["evaluations"] == budget
 
     data = json.loads((out / "report.json").read_text())
-    (row,) = data["studies"]
-    assert row["study"] == STUDY and row["terrain"] == "report-course"
+    assert [r["study"] for r in data["studies"]] == sorted([STUDY, RANDOM_STUDY])
+    (row,) = [r for r in data["studies"] if r["study"] == study]
+    assert row["terrain"] == "report-course"
     assert row["backend"] == "sim" and row["slope_deg"] == 0 and not row["swimming"]
-    assert row["evaluations"] == BUDGET and row["repeats"] == REPEATS
+    assert row["evaluations"] == budget and row["repeats"] == repeats
     assert row["tuned_trial"] == want["tuned_trial"]
     assert row["tuned"]["mean_cm_s"] == pytest.approx(want["tuned"][0], abs=1e-12)
     assert row["tuned"]["sd_cm_s"] == pytest.approx(want["tuned"][1], abs=1e-12)
     assert row["tuned"]["n"] == want["tuned_n"]
     assert row["tuned_params"] == pytest.approx(want["tuned_params"], abs=1e-12)
-    assert row["baseline_source"] == "hand-tuned"
-    assert row["baseline_trials"] == [want["baseline_trial"]]
+    assert row["baseline_source"] == want["baseline_source"]
+    assert row["baseline_trials"] == want["baseline_trials"]
     assert row["baseline"]["mean_cm_s"] == pytest.approx(want["baseline"][0], abs=1e-12)
     assert row["baseline"]["sd_cm_s"] == pytest.approx(want["baseline"][1], abs=1e-12)
     assert row["factor"] == pytest.approx(want["factor"], abs=1e-12)
@@ -123,19 +148,25 @@ def test_the_table_equals_what_the_database_holds(tuned_study, report_run):  # n
     # The terminal table, as printed: the same numbers, rounded as shown.
     lines = proc.stdout.splitlines()
     assert lines[0].split()[:4] == ["study", "terrain", "slope", "backend"]
-    (printed,) = [ln for ln in lines if ln.startswith(STUDY)]
+    (printed,) = [ln for ln in lines if ln.startswith(study + " ")]
     tuned_mean, tuned_sd = want["tuned"]
-    assert f"{tuned_mean:.2f} ± {tuned_sd:.2f} (trial {want['tuned_trial']}, 2 repeats)" in printed
+    n = want["tuned_n"]
+    shown_n = f"{n} repeat" + ("s" if n != 1 else "")
+    assert f"{tuned_mean:.2f} ± {tuned_sd:.2f} (trial {want['tuned_trial']}, {shown_n})" in printed
     assert f"{want['baseline'][0]:.2f} ± {want['baseline'][1]:.2f}" in printed
-    assert f"hand-tuned (trial {want['baseline_trial']}, 2 repeats)" in printed
+    trials = ", ".join(map(str, want["baseline_trials"]))
+    if want["baseline_source"] == "hand-tuned":
+        assert f"hand-tuned (trial {trials}, {repeats} repeats)" in printed
+    else:
+        assert f"mean of {SEED_POINTS} random seed points (trials {trials})" in printed
     assert f"{want['factor']:.2f}×" in printed
-    assert f"{BUDGET}/{BUDGET}" in printed and " 0° " in printed
+    assert f"{budget}/{budget}" in printed and " 0° " in printed
     p = want["tuned_params"]
     assert f"A_B={p['A_B']:.1f}°, A_K={p['A_K']:.1f}°, T={p['T']:.2f} s" in printed
 
     md = (out / "report.md").read_text()
-    assert printed.split()[0] in md
-    assert f"{tuned_mean:.2f} ± {tuned_sd:.2f}" in md and f"{want['factor']:.2f}×" in md
+    (md_row,) = [ln for ln in md.splitlines() if ln.startswith(f"| {study} |")]
+    assert f"{tuned_mean:.2f} ± {tuned_sd:.2f}" in md_row and f"{want['factor']:.2f}×" in md_row
 
 
 def test_every_figure_is_a_real_png(report_run):
@@ -145,7 +176,9 @@ def test_every_figure_is_a_real_png(report_run):
     data = json.loads((out / "report.json").read_text())
     names = sorted(f["file"] for f in data["figures"])
     assert names == sorted(
-        f"{STUDY}-{kind}.png" for kind in ("history", "parameters", "trajectories", "gait")
+        f"{study}-{kind}.png"
+        for study in (STUDY, RANDOM_STUDY)
+        for kind in ("history", "parameters", "trajectories", "gait")
     )
     assert sorted(p.name for p in out.glob("*.png")) == names
     for name in names:
@@ -195,7 +228,7 @@ def test_the_html_is_self_contained_and_embeds_every_figure(report_run):
     page.close()
     assert page.tables == 1 and not page.links
     pngs = {p.name: p.read_bytes() for p in out.glob("*.png")}
-    assert len(page.images) == len(pngs) == 4
+    assert len(page.images) == len(pngs) == 8
     prefix = "data:image/png;base64,"
     embedded = []
     for src in page.images:
@@ -203,9 +236,9 @@ def test_the_html_is_self_contained_and_embeds_every_figure(report_run):
         embedded.append(base64.b64decode(src[len(prefix) :], validate=True))
     assert sorted(embedded) == sorted(pngs.values())
     data = json.loads((out / "report.json").read_text())
-    (row,) = data["studies"]
-    assert STUDY in page.cells
-    assert f"{row['factor']:.2f}×" in page.cells
+    for row in data["studies"]:
+        assert row["study"] in page.cells
+        assert f"{row['factor']:.2f}×" in page.cells
 
 
 def test_sim_and_hardware_of_one_terrain_are_drawn_side_by_side(tuned_study, tmp_path):  # noqa: F811
@@ -217,7 +250,7 @@ def test_sim_and_hardware_of_one_terrain_are_drawn_side_by_side(tuned_study, tmp
     from allibot_cli.report.figures import comparison_figures
     from allibot_cli.store import storage_url
 
-    (row,) = gather_report(storage_url(tuned_study.db)).studies
+    (row,) = gather_report(storage_url(tuned_study.db), [STUDY]).studies
     assert comparison_figures([row], tmp_path) == []  # one backend: nothing to compare
     hw = replace(row, study="report-course-hw", backend="hw")
     (figure,) = comparison_figures([row, hw], tmp_path)
