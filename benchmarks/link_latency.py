@@ -1,9 +1,16 @@
-"""Serial link latency and command rate through the firmware emulator on a real pty.
+"""Serial link latency and command rate through the firmware emulator on a real pty, and the
+whole hardware loop through the virtual Alli-bot.
 
-Streams JOINT_TARGETS from the host's SerialLink at a fixed rate (absolute deadlines, as a
-control loop would) and measures, per frame, the time from the host's write call to the
-robot firmware accepting it (the emulator paces bytes to the baud, so this includes the
-frame's time on the wire), and the command rate achieved at both ends. Prints JSON.
+``link``: streams JOINT_TARGETS from the host's SerialLink at a fixed rate (absolute
+deadlines, as a control loop would) and measures, per frame, the time from the host's write
+call to the robot firmware accepting it (the emulator paces bytes to the baud, so this
+includes the frame's time on the wire), and the command rate achieved at both ends.
+
+``camera_to_command``: starts ``allibot emulate --stamp-frames`` (its own process, as a robot
+is), runs repeats of the hw plant's episode on it, and measures the time from a camera
+frame's capture (the emulator's render time, found by the number stamped into the frame) to
+the command it caused being written to the serial device, and the command rate achieved.
+Targets: median under 20 ms, the configured rate held within 2%. Prints JSON.
 
     .venv/bin/python benchmarks/link_latency.py --baud 57600 --rate-hz 50 --seconds 10
 """
@@ -80,6 +87,135 @@ def run(baud: int, rate_hz: float, seconds: float, faults: str, seed: int) -> di
     }
 
 
+def camera_to_command(repeats: int, seed: int) -> dict:
+    """Frame capture -> command written, through `allibot emulate` in its own process."""
+    import subprocess
+    import sys
+    import tempfile
+    import urllib.request
+    from pathlib import Path
+
+    import yaml
+
+    from allibot_cli.backends.hw import HwBackend
+    from allibot_cli.backends.hw.plant import HwPlant
+    from allibot_cli.config.loading import load_terrain, terrain_text
+    from allibot_cli.core.episode import run_episode
+    from allibot_cli.core.params import GaitParams
+    from allibot_cli.emulator.camera_view import read_stamp
+    from allibot_cli.vision.calibration import FloorCalibration
+
+    captured: dict[int, int] = {}  # host frame arrival (ns) -> stamped frame number
+
+    class StampReadingPlant(HwPlant):
+        def _fresh_frame(self, wait_s):
+            got = super()._fresh_frame(wait_s)
+            if got is not None:
+                captured[round(got[1] * 1e9)] = read_stamp(got[0])
+            return got
+
+    with tempfile.TemporaryDirectory() as tmp:
+        data = yaml.safe_load(terrain_text("flat-high-friction"))
+        data["name"] = "latency"
+        data["course"].update(goal_xy_m=[1.0, 0.0], timeout_s=8.0)
+        course_path = Path(tmp) / "latency.yaml"
+        course_path.write_text(yaml.safe_dump(data), encoding="utf-8")
+        allibot = str(Path(sys.executable).with_name("allibot"))
+        emu = subprocess.Popen(
+            [allibot, "emulate", "--terrain", str(course_path), "--stamp-frames"],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            info = {}
+            while not {"serial", "camera", "control"} <= set(info):
+                key, _, value = emu.stdout.readline().partition(": ")
+                info[key] = value.strip().split(" ")[0]
+            base = info["control"]
+            status = json.load(urllib.request.urlopen(base + "/status"))
+            terrain = load_terrain(str(course_path))
+            cal = _virtual_camera_calibration(status["marker_height_m"])
+            reset = (
+                f'{sys.executable} -c "import urllib.request as u; '
+                f"u.urlopen(u.Request('{base}/reset', method='POST'))\""
+            )
+            options = HwBackend.plant_arguments(
+                terrain,
+                serial=info["serial"],
+                source=info["camera"],
+                operator=f"command:{reset}",
+                calibration=FloorCalibration.model_validate(cal),
+            )
+            plant = StampReadingPlant(terrain, **options)
+            gait = GaitParams.from_symbols({"A_K": 25, "A_B": 20, "T": 2, "A_H": 30, "N_dphi": 1})
+            latencies, rates, outcomes = [], [], []
+            try:
+                for k in range(repeats):
+                    result = run_episode(plant, terrain, gait, seed + k)
+                    outcomes.append(result.outcome)
+                    rec = result.recording
+                    t0 = rec["t0_monotonic_s"]
+                    truth = json.load(urllib.request.urlopen(f"{base}/truth?since={t0 - 1}"))
+                    capture_s = {int(i): t for i, t, *_ in truth["frames"]}
+                    cmds = rec["commands"]
+                    for t_cmd, t_frame in zip(cmds["t_s"], cmds["frame_t_s"], strict=True):
+                        if t_frame is None:
+                            continue
+                        index = captured.get(round((t0 + t_frame) * 1e9))
+                        if index in capture_s:
+                            latencies.append(1000 * (t0 + t_cmd - capture_s[index]))
+                    t = cmds["t_s"]
+                    rates.append((len(t) - 1) / (t[-1] - t[0]))
+            finally:
+                plant.close()
+            physics = json.load(urllib.request.urlopen(base + "/status"))["physics"]
+        finally:
+            emu.terminate()
+            emu.wait(timeout=20)
+    rate_hz = terrain.evaluation.control_rate_hz
+    achieved = statistics.mean(rates)
+    return {
+        "repeats": repeats,
+        "outcomes": outcomes,
+        "commands_matched_to_frames": len(latencies),
+        "capture_to_command_written_ms": {
+            "median": round(statistics.median(latencies), 3),
+            "p99": round(percentile(latencies, 99), 3),
+            "max": round(max(latencies), 3),
+        },
+        "configured_command_rate_hz": rate_hz,
+        "achieved_command_rate_hz": round(achieved, 3),
+        "command_rate_error_pct": round(100 * (achieved - rate_hz) / rate_hz, 3),
+        "emulator_physics": physics,
+        "targets": {"median_ms": 20.0, "rate_error_pct": 2.0},
+    }
+
+
+def _virtual_camera_calibration(marker_height_m: float) -> dict:
+    """The emulator camera's own model, as a calibration (the benchmark times, not fits)."""
+    from allibot_cli.vision.virtual_camera import overhead_camera
+
+    c = overhead_camera(640, 480)
+    return {
+        "id": None,
+        "method": "points",
+        "image_width_px": 640,
+        "image_height_px": 480,
+        "camera_matrix": c.camera_matrix.tolist(),
+        "dist_coeffs": c.dist_coeffs.tolist(),
+        "rvec": c.rvec.tolist(),
+        "tvec": c.tvec.tolist(),
+        "marker_height_m": marker_height_m,
+        "parallax_corrected": True,
+        "rms_px": 0.0,
+        "fit_rms_px": 0.0,
+        "floor_error_mean_mm": 0.0,
+        "floor_error_max_mm": 0.0,
+        "views": 0,
+        "points": 0,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baud", type=int, default=57600)
@@ -87,8 +223,13 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--faults", default="none")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=2, help="hw episodes through the emulator")
     args = parser.parse_args()
-    print(json.dumps(run(args.baud, args.rate_hz, args.seconds, args.faults, args.seed), indent=2))
+    result = {
+        "link": run(args.baud, args.rate_hz, args.seconds, args.faults, args.seed),
+        "camera_to_command": camera_to_command(args.repeats, args.seed),
+    }
+    print(json.dumps(result, indent=2))
 
 
 if __name__ == "__main__":

@@ -96,13 +96,17 @@ class CameraView:
         )
         self._colours = (RED_BGR, GREEN_BGR, BLUE_BGR)
         cols, rows = BOARD_GRID
-        self._tour = [
+        floor = [
             Chessboard.on_floor(cols, rows, BOARD_SQUARE_M, (x, y), yaw)
             for x, y, yaw in FLOOR_POSES
-        ] + [
+        ]
+        held = [
             Chessboard.held(cols, rows, BOARD_SQUARE_M, (x, y, z), t, a, yaw)
             for x, y, z, t, a, yaw in HELD_POSES
         ]
+        # Flat and held views alternate, so that a short capture gets both kinds.
+        self._tour = [b for pair in zip(floor, held, strict=False) for b in pair]
+        self._tour += floor[len(held) :]
         self.stamp = stamp
         self._board = board
         self._tour_start = time.monotonic()

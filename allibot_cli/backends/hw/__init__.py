@@ -46,8 +46,15 @@ class HwBackend(Backend):
     description = "The real Alli-bot: overhead camera + ZigBee (XBee) serial link"
 
     def create_plant(self, terrain: Any, **options: Any) -> Plant:
+        from allibot_cli.backends.hw.plant import HwPlant
+
+        return HwPlant(terrain, **self.plant_arguments(terrain, **options))
+
+    @staticmethod
+    def plant_arguments(terrain: Any, **options: Any) -> dict[str, Any]:
+        """The options checked and resolved into :class:`HwPlant`'s keyword arguments."""
         from allibot_cli.backends.hw.operator import Operator
-        from allibot_cli.backends.hw.plant import READY_TIMEOUT_S, HwPlant
+        from allibot_cli.backends.hw.plant import READY_TIMEOUT_S
         from allibot_cli.vision.calibration import FloorCalibration, load_calibration_file
         from allibot_cli.vision.rig import load_rig
 
@@ -82,8 +89,7 @@ class HwBackend(Backend):
         rate = options.get("command_rate_hz")
         rate = float(terrain.evaluation.control_rate_hz if rate is None else rate)
         baud = options.get("baud")
-        return HwPlant(
-            terrain,
+        return dict(
             serial=str(serial),
             baud=57600 if baud is None else int(baud),
             source=str(options.get("source") or rig.camera.source),
