@@ -140,13 +140,13 @@ def main() -> None:
         "--threads", type=int, default=None, help="cv2.setNumThreads (default: OpenCV's)"
     )
     ap.add_argument("--seconds", type=float, default=5.0, help="how long to read the stream")
-    ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--repeats", type=int, default=10)
     args = ap.parse_args()
     if args.threads is not None:
         cv2.setNumThreads(args.threads)
     result: dict = {"opencv": cv2.__version__, "threads": cv2.getNumThreads(), "detection": {}}
     for w, h in ((640, 480), (1280, 720)):
-        frames = robot_frames(w, h, 25)
+        frames = robot_frames(w, h, 60)  # ~2 cm a frame: a fast robot filmed at 30 fps
         result["detection"][f"{w}x{h}"] = {
             "full_frame": time_detection(frames, windowed=False, repeats=args.repeats),
             "search_window": time_detection(frames, windowed=True, repeats=args.repeats),
