@@ -100,6 +100,7 @@ class HwPlant(Plant):
         self._max_age_s = rig.camera.max_frame_age_s
         self._frames_used = 0
         self._last_frame_t: float | None = None
+        self._tick_s: float | None = None
         self._t0: float | None = None
         self._reset_episode_log()
 
@@ -120,7 +121,7 @@ class HwPlant(Plant):
         self.tracker.reset()
         self.stream.restart()
         self._seed = seed
-        self._t0 = None
+        self._t0 = self._tick_s = None
         self._reset_episode_log()
 
     def observe(self) -> Observation:
@@ -156,15 +157,16 @@ class HwPlant(Plant):
         self.stream.submit(targets)
 
     def advance(self, dt_s: float) -> None:
-        """Wait for the next tick: the next camera frame ``dt_s`` after the last one.
+        """Wait for the next tick: the next camera frame, ``dt_s`` after this tick's.
 
         The loop is paced by the camera, not by a clock of its own, so each frame is worked on
         the moment it arrives; :meth:`observe` waits for it. Here only the part of the period
         in which no frame is due is slept away (a quarter period is left for camera jitter).
         """
         self._check_open()
-        last = self._last_frame_t if self._last_frame_t is not None else time.monotonic()
-        self.stream.wait_until(last + (1.0 - TICK_JITTER_FRACTION) * dt_s)
+        tick = self._tick_s if self._tick_s is not None else time.monotonic()
+        self.stream.wait_until(tick + (1.0 - TICK_JITTER_FRACTION) * dt_s)
+        self._tick_s = tick + dt_s  # until observe() sees the frame that really opens it
 
     def stop(self) -> None:
         if self._closed:
@@ -282,7 +284,7 @@ class HwPlant(Plant):
         except CameraError:
             return None
         self._frames_used = self.grabber.frames_read
-        self._last_frame_t = t
+        self._last_frame_t = self._tick_s = t
         return frame, t
 
     def _check_arena(self, centroid: np.ndarray) -> None:
