@@ -186,14 +186,17 @@ def calibrate(
                 f"capturing up to {views} views from {source}: move the board around "
                 "the floor, then hold it at varied tilts"
             )
-            got = views_from_stream(
-                frames,
-                cols,
-                rows,
-                views,
-                duration,
-                on_view=lambda n, t: typer.echo(f"  view {n}/{views} accepted at {t:.1f} s"),
-            )
+            try:
+                got = views_from_stream(
+                    frames,
+                    cols,
+                    rows,
+                    views,
+                    duration,
+                    on_view=lambda n, t: typer.echo(f"  view {n}/{views} accepted at {t:.1f} s"),
+                )
+            finally:
+                frames.close()  # stop the camera as soon as the views are taken
             described = f"source {source}"
         cal = fit_board(
             got.views,

@@ -144,7 +144,11 @@ class FrameGrabber:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"grabber {source}", daemon=True)
         self._thread.start()
-        self._wait(0, open_timeout_s)
+        try:
+            self._wait(0, open_timeout_s)
+        except CameraError:
+            self.close()
+            raise
 
     def _run(self) -> None:
         while not self._stop.is_set():
