@@ -165,6 +165,7 @@ def calibrate(
         from allibot_cli.vision.source import iter_frames
 
         cols, rows = parse_grid(grid)
+        origin_xy = _pair(board_origin_m, "--board-origin-m")
         if square_mm is None or square_mm <= 0:
             raise UsageError("--grid needs --square-mm, the board's square size in mm (> 0)")
         if (source is None) == (images is None):
@@ -206,7 +207,7 @@ def calibrate(
             square_mm / 1000,
             marker_height_m=marker_h,
             camera_height_m=camera_h,
-            board_origin_xy=_pair(board_origin_m, "--board-origin-m"),
+            board_origin_xy=origin_xy,
         )
         for note in cal.notes:
             typer.echo(note)
