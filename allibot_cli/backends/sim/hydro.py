@@ -12,7 +12,8 @@ each step, and a per-link Python loop costs several physics steps):
 - added mass on the lateral axis, ``F = -m_a * f * a_lat`` with ``m_a`` a fraction of the
   displaced water mass, ``a_lat`` from the change of lateral velocity over the last step;
 - rotational drag: about the two axes across a link, what its lateral and vertical drag gives
-  integrated along its length (``c L^3 / 12``); about its long axis, a roll damping per metre.
+  integrated along its length (``c L^3 / 12``); about its long axis, a roll damping per metre
+  (body links only: on the thin, short legs it is negligible).
 
 Leg links are thin next to the body, and linear drag scales with the width the flow meets, so
 their coefficients are scaled by ``leg_drag_ratio``.
@@ -33,22 +34,31 @@ DAMPING_CAP = 0.5
 ADDED_MASS_CAP = 0.8
 
 
+def _quaternion_map() -> tuple[np.ndarray, np.ndarray]:
+    """Constants with R.flat = C + (q q^T).flat @ M for unit quaternions q = (x, y, z, w)."""
+    x, y, z, w = range(4)
+    m = np.zeros((4, 4, 9))
+    c = np.zeros(9)
+    c[[0, 4, 8]] = 1.0
+    # (row-major entry of R, [(sign, a, b) for 2 * sign * q_a * q_b])
+    terms = {
+        0: [(-1, y, y), (-1, z, z)], 1: [(1, x, y), (-1, w, z)], 2: [(1, x, z), (1, w, y)],
+        3: [(1, x, y), (1, w, z)], 4: [(-1, x, x), (-1, z, z)], 5: [(1, y, z), (-1, w, x)],
+        6: [(1, x, z), (-1, w, y)], 7: [(1, y, z), (1, w, x)], 8: [(-1, x, x), (-1, y, y)],
+    }  # fmt: skip
+    for entry, products in terms.items():
+        for sign, a, b in products:
+            m[a, b, entry] += 2.0 * sign
+    return c, m.reshape(16, 9)
+
+
+_R_CONST, _R_MAP = _quaternion_map()
+
+
 def _rotations(quats: np.ndarray) -> np.ndarray:
     """(n, 4) quaternions (x, y, z, w) -> (n, 3, 3) rotation matrices (link -> world)."""
-    x, y, z, w = quats.T
-    xx, yy, zz = x * x, y * y, z * z
-    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
-    r = np.empty((len(quats), 3, 3))
-    r[:, 0, 0] = 1 - 2 * (yy + zz)
-    r[:, 0, 1] = 2 * (xy - wz)
-    r[:, 0, 2] = 2 * (xz + wy)
-    r[:, 1, 0] = 2 * (xy + wz)
-    r[:, 1, 1] = 1 - 2 * (xx + zz)
-    r[:, 1, 2] = 2 * (yz - wx)
-    r[:, 2, 0] = 2 * (xz - wy)
-    r[:, 2, 1] = 2 * (yz + wx)
-    r[:, 2, 2] = 1 - 2 * (xx + yy)
-    return r
+    outer = (quats[:, :, None] * quats[:, None, :]).reshape(len(quats), 16)
+    return (_R_CONST + outer @ _R_MAP).reshape(len(quats), 3, 3)
 
 
 class Hydrodynamics:
@@ -114,48 +124,60 @@ class Hydrodynamics:
         added = water.added_mass_lateral * water.density_kg_m3 * volume
         self._added = np.where(lateral, np.minimum(added, ADDED_MASS_CAP * m)[:, None], 0.0)
         self._buoyancy = water.density_kg_m3 * volume * GRAVITY_M_S2
-        self._prev_v_local: np.ndarray | None = None
+        # -(linear drag, rotational drag) per link and axis, and -(added mass / dt) on the
+        # linear rows, laid out like the (n, 2, 3) rows of (v, w) in the link frame.
+        self._damping = -np.stack([self._linear, self._rotational], axis=1)
+        self._added = np.stack([-self._added / dt_s, np.zeros((n, 3))], axis=1)
+        self._prev_local: np.ndarray | None = None
+        # Rotational drag of the thin legs is negligible (scaled by leg_drag_ratio and by
+        # their short length cubed); applying it would cost a call per leg link per step.
+        self._torqued = [i for i in range(n) if not is_leg[i]]
 
     def reset(self) -> None:
-        self._prev_v_local = None
+        self._prev_local = None
 
-    def _states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _states(self) -> np.ndarray:
+        """(n, 13): position, quaternion, linear and angular velocity of every link."""
         p, cid, body = self._p, self._cid, self._body
-        base_pos, base_orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        base_v, base_w = p.getBaseVelocity(body, physicsClientId=cid)
-        states = p.getLinkStates(body, self._link_ids, computeLinkVelocity=1, physicsClientId=cid)
-        pos = np.array([base_pos, *(s[0] for s in states)])
-        orn = np.array([base_orn, *(s[1] for s in states)])
-        vel = np.array([base_v, *(s[6] for s in states)])
-        omega = np.array([base_w, *(s[7] for s in states)])
-        return pos, orn, vel, omega
+        base_pos, base_orn = p.getBasePositionAndOrientation(body, cid)
+        base_v, base_w = p.getBaseVelocity(body, cid)
+        flat = [*base_pos, *base_orn, *base_v, *base_w]
+        # One call for every link; positional: computeLinkVelocity=1, no forward kinematics
+        # (the poses are those of the last step, which is what the step about to run needs).
+        for s in p.getLinkStates(body, self._link_ids, 1, 0, cid):
+            flat += s[0]
+            flat += s[1]
+            flat += s[6]
+            flat += s[7]
+        return np.array(flat).reshape(self._n, 13)
 
     def forces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World-frame (positions, forces, torques), each (n, 3), for the current state."""
-        pos, orn, vel, omega = self._states()
-        rot = _rotations(orn)
+        state = self._states()
+        pos = state[:, 0:3]
+        rot = _rotations(state[:, 3:7])
         # Vertical half-span of each box in the world, for the submerged fraction.
-        half_z = np.einsum("nk,nk->n", np.abs(rot[:, 2, :]), self._half)
-        bottom = pos[:, 2] - half_z
-        frac = np.clip((self._surface - bottom) / np.maximum(2.0 * half_z, 1e-9), 0.0, 1.0)
+        half_z = (np.abs(rot[:, 2, :]) * self._half).sum(axis=1)
+        frac = np.clip((self._surface - pos[:, 2] + half_z) / (2.0 * half_z + 1e-9), 0.0, 1.0)
 
-        v_local = np.einsum("nji,nj->ni", rot, vel)
-        w_local = np.einsum("nji,nj->ni", rot, omega)
-        f_local = -self._linear * v_local
-        if self._prev_v_local is not None:
-            f_local -= self._added * (v_local - self._prev_v_local) / self._dt
-        self._prev_v_local = v_local
-        f_local *= frac[:, None]
-        force = np.einsum("nij,nj->ni", rot, f_local)
+        # Linear and angular velocity into the link frames at once: rows (v, w) times R.
+        local = np.matmul(state[:, 7:13].reshape(self._n, 2, 3), rot)
+        loads = self._damping * local
+        if self._prev_local is not None:
+            loads += self._added * (local - self._prev_local)
+        self._prev_local = local
+        loads *= frac[:, None, None]
+        world = np.matmul(rot, loads.transpose(0, 2, 1))  # (n, 3, 2): force, torque columns
+        force = world[:, :, 0]
         force[:, 2] += self._buoyancy * frac
-        torque = np.einsum("nij,nj->ni", rot, -self._rotational * w_local * frac[:, None])
-        return pos, force, torque
+        return pos, force, world[:, :, 1]
 
     def apply(self) -> None:
         pos, force, torque = self.forces()
-        p, cid, body = self._p, self._cid, self._body
-        world = p.WORLD_FRAME
+        p, cid, body, frame = self._p, self._cid, self._body, self._p.WORLD_FRAME
         pos_l, force_l, torque_l = pos.tolist(), force.tolist(), torque.tolist()
+        # Positional arguments: keyword parsing costs as much as the call itself.
         for i in range(self._n):
-            p.applyExternalForce(body, i - 1, force_l[i], pos_l[i], world, physicsClientId=cid)
-            p.applyExternalTorque(body, i - 1, torque_l[i], world, physicsClientId=cid)
+            p.applyExternalForce(body, i - 1, force_l[i], pos_l[i], frame, cid)
+        for i in self._torqued:
+            p.applyExternalTorque(body, i - 1, torque_l[i], frame, cid)

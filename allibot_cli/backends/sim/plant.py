@@ -6,9 +6,11 @@ leaks from one repeat into the next and a seed replays bit for bit. Everything r
 from a ``numpy`` Generator seeded with the repeat's seed, drawn in a fixed order: start
 position and heading jitter, friction jitter at reset, then marker noise at every observation.
 
-Servos are HK 15328D: position control with the stall torque as the force limit (PyBullet's
-default is 100000 N) and the no-load speed as the velocity limit. An optional command latency
-(the terrain's ``noise.command_latency_s``) delays every command by whole physics steps.
+Servos are HK 15328D: position control with the no-load speed as the velocity limit and a
+torque limit (PyBullet's default is 100000 N) on the DC motor's torque-speed line, from the
+stall torque at rest down to zero at the no-load speed, updated with every command. An
+optional command latency (the terrain's ``noise.command_latency_s``) delays every command by
+whole physics steps.
 """
 
 from __future__ import annotations
@@ -35,6 +37,9 @@ SETTLE_S = 0.3
 # to track a 3 s trot within a few degrees, below what makes the contact solver jitter.
 POSITION_GAIN = 0.3
 SPAWN_CLEARANCE_M = 0.002
+# The torque-speed line of the servo model never drops below this fraction of stall torque,
+# so a joint that overshoots its speed limit can still be braked.
+MIN_TORQUE_FRACTION = 0.1
 
 
 def import_pybullet():
@@ -237,7 +242,6 @@ class SimPlant(Plant):
         self._place(x0, y0, yaw)
         self._setup_hydro()
         self._queue.clear()
-        self._forces = [SERVO_TORQUE_NM] * len(self._joints)
         self._gains = [POSITION_GAIN] * len(self._joints)
         for _ in range(round(SETTLE_S * PHYSICS_HZ)):
             self._physics_step()
@@ -315,12 +319,20 @@ class SimPlant(Plant):
         self._p.stepSimulation(physicsClientId=self._cid)
 
     def _send(self, urdf_targets: np.ndarray) -> None:
+        # A DC servo's torque falls linearly with its speed, from stall torque at rest to
+        # zero at the no-load speed: the torque limit of this command follows the joints'
+        # present speeds (so a fast stroke, or one against gravity uphill, is slower).
+        states = self._p.getJointStates(self._body, self._joints, physicsClientId=self._cid)
+        speed = np.abs([s[1] for s in states])
+        forces = SERVO_TORQUE_NM * np.clip(
+            1.0 - speed / SERVO_SPEED_RAD_S, MIN_TORQUE_FRACTION, 1.0
+        )
         self._p.setJointMotorControlArray(
             self._body,
             self._joints,
             self._p.POSITION_CONTROL,
             targetPositions=urdf_targets.tolist(),
-            forces=self._forces,
+            forces=forces.tolist(),
             positionGains=self._gains,
             physicsClientId=self._cid,
         )
