@@ -195,3 +195,50 @@ def test_with_serial_faults_a_repeat_completes_and_no_corrupted_frame_is_acted_o
         assert len(followed) < len(sent)  # some were lost on the way
     finally:
         emu.close()
+
+
+def test_leaving_the_arena_ends_the_repeat_and_stops_the_robot(emulator, course, tmp_path):
+    from allibot_cli.vision.rig import load_rig
+
+    rig = load_rig().model_dump(mode="json")
+    rig["name"] = "narrow"
+    rig["arena"] = {"x_m": [-0.5, 0.06], "y_m": [-0.75, 0.75]}
+    rig_file = tmp_path / "narrow.yaml"
+    import yaml
+
+    rig_file.write_text(yaml.safe_dump(rig), encoding="utf-8")
+    with _closing(make_plant(emulator, course, rig=str(rig_file))) as p:
+        began = time.monotonic()
+        result = run_episode(p, course, GAIT, seed=7)
+    assert result.outcome == "lost_tracking" and "left the arena" in result.message
+    assert wait_until(lambda: robot_stopped_after(emulator, began), 2.0)
+
+
+def test_allibot_run_on_the_hw_backend_past_its_timeout(emulator, course, tmp_path, cli):
+    import json
+
+    import yaml
+
+    data = course.model_dump(mode="json")
+    data["course"]["timeout_s"] = 1.0
+    terrain = tmp_path / "quick.yaml"
+    terrain.write_text(yaml.safe_dump(data), encoding="utf-8")
+    cal = tmp_path / "cal.yaml"
+    cal.write_text(emulator.calibration.to_yaml(), encoding="utf-8")
+    began = time.monotonic()
+    proc = cli(
+        "run",
+        *("--backend", "hw", "--terrain", str(terrain), "--repeats", "1", "--json"),
+        *("-o", f"serial={emulator.robot.path}", "-o", f"source={emulator.server.url}"),
+        *(
+            "-o",
+            f"calibration={cal}",
+            "-o",
+            f"operator=command:{reset_one_liner(emulator.base_url)}",
+        ),
+        timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["repeats"][0]["outcome"] == "timeout"
+    assert wait_until(lambda: robot_stopped_after(emulator, began), 2.0)
