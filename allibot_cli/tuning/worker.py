@@ -180,6 +180,11 @@ class Worker:
                 heartbeat.trial_id = trial._trial_id
                 try:
                     self._evaluate(trial)
+                except Exception:
+                    # This process lives on (a library caller may run more studies): free the
+                    # trial now rather than leave it RUNNING under a live pid.
+                    self._fail_quietly(trial, "crashed")
+                    raise
                 finally:
                     heartbeat.trial_id = None
             if self.guard.requested:
@@ -306,6 +311,15 @@ class Worker:
                     "outcomes": [r.outcome for r in evaluation.repeats],
                 }
             )
+
+    def _fail_quietly(self, trial: Any, reason: str) -> None:
+        from optuna.trial import TrialState
+
+        try:
+            trial.set_user_attr(FAIL_REASON_ATTR, reason)
+            self.study.tell(trial, state=TrialState.FAIL)
+        except Exception:  # the database itself may be what failed; recovery will see it
+            pass
 
     def _fail_interrupted(self, trial: Any) -> None:
         from optuna.trial import TrialState

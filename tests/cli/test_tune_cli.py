@@ -28,7 +28,8 @@ def test_unknown_terrain_sampler_backend_write_nothing(cli, tmp_path):
     assert_user_error(
         cli("tune", "--sampler", "annealing"), "--sampler 'annealing'", "gp, tpe, random, cmaes"
     )
-    assert_user_error(cli("tune", "--backend", "mars"), "unknown backend 'mars'", "available: sim")
+    proc = cli("tune", "--backend", "mars")
+    assert_user_error(proc, "unknown backend 'mars'", "available:", "sim")
     assert files(tmp_path) == before  # no allibot.db
 
 
