@@ -7,6 +7,14 @@ from typing import Annotated
 import typer
 
 from allibot_cli.cli.db import DbOption, StorageOption
+from allibot_cli.cli.hw_options import (
+    BaudOption,
+    CalibrationOption,
+    CommandRateOption,
+    OperatorOption,
+    SerialOption,
+    SourceOption,
+)
 from allibot_cli.cli.options import TerrainOption
 
 
@@ -47,6 +55,12 @@ def tune(
         str | None, typer.Option(help="Evaluate the best points of this study first.")
     ] = None,
     top: Annotated[int, typer.Option(help="How many points --warm-start-from takes.")] = 3,
+    serial: SerialOption = None,
+    baud: BaudOption = None,
+    source: SourceOption = None,
+    operator: OperatorOption = None,
+    calibration: CalibrationOption = None,
+    command_rate_hz: CommandRateOption = None,
 ) -> None:
     """Tune the gait: each evaluation runs a parameter point K times; the mean speed is
     maximised. Running the same command again continues the study up to its budget."""
@@ -61,16 +75,30 @@ def tune(
         (item, None if item.strip() == "baseline" else parse_assignments([item], "--enqueue"))
         for item in enqueue or []
     )
+    from allibot_cli.cli.hw_options import hw_backend_options
+
+    url = storage_url(db, storage)
+    backend_options = hw_backend_options(
+        backend,
+        url,
+        serial=serial,
+        baud=baud,
+        source=source,
+        operator=operator,
+        calibration=calibration,
+        command_rate_hz=command_rate_hz,
+    )
     request = TuneRequest(
         terrain=terrain,
         backend=backend,
-        url=storage_url(db, storage),
+        url=url,
         study_name=study,
         options=TuneOptions(budget, seed_points, repeats, sampler, deterministic, seed),
         workers=workers,
         enqueue=points,
         warm_start_from=warm_start_from,
         top=top,
+        backend_options=backend_options,
     )
     progress = TuneProgress()
     try:

@@ -47,6 +47,7 @@ class TuneRequest:
     enqueue: tuple[tuple[str, dict[str, float] | None], ...] = ()  # (as given, values | baseline)
     warm_start_from: str | None = None
     top: int = 3
+    backend_options: dict[str, Any] = field(default_factory=dict)  # to create_plant
 
 
 @dataclass
@@ -136,7 +137,15 @@ def tune(
         errors: list[str] = []
         if to_claim > 0:
             specs = [
-                WorkerSpec(store.url, study_name, text, request.terrain, settings, i)
+                WorkerSpec(
+                    store.url,
+                    study_name,
+                    text,
+                    request.terrain,
+                    settings,
+                    i,
+                    backend_options=dict(request.backend_options),
+                )
                 for i in range(min(request.workers, to_claim))
             ]
             reports, errors = _run_workers(specs, emit)

@@ -42,6 +42,7 @@ class WorkerSpec:
     settings: StudySettings
     worker_index: int = 0
     parent_pid: int | None = None  # a spawned worker stops when this process is gone
+    backend_options: dict[str, Any] = field(default_factory=dict)  # create_plant(**...)
 
 
 @dataclass
@@ -153,7 +154,9 @@ class Worker:
             import torch
 
             torch.set_num_threads(1)
-        self.plant = load_backend(self.settings.backend).create_plant(self.terrain)
+        self.plant = load_backend(self.settings.backend).create_plant(
+            self.terrain, **spec.backend_options
+        )
 
     def run(self) -> WorkerReport:
         heartbeat = Heartbeat(self.storage, self.spec.parent_pid)
@@ -242,6 +245,7 @@ class Worker:
                 study_name=name,
                 trial_number=trial_number,
                 point_number=point_number,
+                calibration_id=(result.recording or {}).get("calibration_id"),
             )
             with self.store.session() as session:
                 session.add(record)
