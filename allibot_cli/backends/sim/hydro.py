@@ -89,7 +89,7 @@ class Hydrodynamics:
         n = len(extents_m)
         self._n = n
         self._link_ids = list(range(n - 1))
-        self._half = 0.5 * np.asarray(extents_m, dtype=float)
+        self._half = np.maximum(0.5 * np.asarray(extents_m, dtype=float), 1e-4)
         long_axis = np.argmax(extents_m, axis=1)
         length = np.asarray(extents_m)[np.arange(n), long_axis]
         volume = np.prod(extents_m, axis=1)
@@ -141,24 +141,20 @@ class Hydrodynamics:
         p, cid, body = self._p, self._cid, self._body
         base_pos, base_orn = p.getBasePositionAndOrientation(body, cid)
         base_v, base_w = p.getBaseVelocity(body, cid)
-        flat = [*base_pos, *base_orn, *base_v, *base_w]
         # One call for every link; positional: computeLinkVelocity=1, no forward kinematics
         # (the poses are those of the last step, which is what the step about to run needs).
-        for s in p.getLinkStates(body, self._link_ids, 1, 0, cid):
-            flat += s[0]
-            flat += s[1]
-            flat += s[6]
-            flat += s[7]
-        return np.array(flat).reshape(self._n, 13)
+        links = p.getLinkStates(body, self._link_ids, 1, 0, cid)
+        rows = [base_pos + base_orn + base_v + base_w]
+        rows += [s[0] + s[1] + s[6] + s[7] for s in links]
+        return np.array(rows)
 
-    def forces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World-frame (positions, forces, torques), each (n, 3), for the current state."""
+    def forces(self) -> np.ndarray:
+        """(n, 9) world-frame rows: application point, force, torque, for the current state."""
         state = self._states()
-        pos = state[:, 0:3]
         rot = _rotations(state[:, 3:7])
         # Vertical half-span of each box in the world, for the submerged fraction.
         half_z = (np.abs(rot[:, 2, :]) * self._half).sum(axis=1)
-        frac = np.clip((self._surface - pos[:, 2] + half_z) / (2.0 * half_z + 1e-9), 0.0, 1.0)
+        frac = np.minimum(np.maximum((self._surface - state[:, 2] + half_z) / (2 * half_z), 0), 1)
 
         # Linear and angular velocity into the link frames at once: rows (v, w) times R.
         local = np.matmul(state[:, 7:13].reshape(self._n, 2, 3), rot)
@@ -167,17 +163,17 @@ class Hydrodynamics:
             loads += self._added * (local - self._prev_local)
         self._prev_local = local
         loads *= frac[:, None, None]
-        world = np.matmul(rot, loads.transpose(0, 2, 1))  # (n, 3, 2): force, torque columns
-        force = world[:, :, 0]
-        force[:, 2] += self._buoyancy * frac
-        return pos, force, world[:, :, 1]
+        out = np.empty((self._n, 9))
+        out[:, 0:3] = state[:, 0:3]
+        out[:, 3:9] = np.matmul(rot, loads.transpose(0, 2, 1)).transpose(0, 2, 1).reshape(-1, 6)
+        out[:, 5] += self._buoyancy * frac
+        return out
 
     def apply(self) -> None:
-        pos, force, torque = self.forces()
+        rows = self.forces().tolist()
         p, cid, body, frame = self._p, self._cid, self._body, self._p.WORLD_FRAME
-        pos_l, force_l, torque_l = pos.tolist(), force.tolist(), torque.tolist()
         # Positional arguments: keyword parsing costs as much as the call itself.
-        for i in range(self._n):
-            p.applyExternalForce(body, i - 1, force_l[i], pos_l[i], frame, cid)
+        for i, row in enumerate(rows):
+            p.applyExternalForce(body, i - 1, row[3:6], row[0:3], frame, cid)
         for i in self._torqued:
-            p.applyExternalTorque(body, i - 1, torque_l[i], frame, cid)
+            p.applyExternalTorque(body, i - 1, rows[i][6:9], frame, cid)

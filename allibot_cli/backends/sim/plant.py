@@ -87,6 +87,7 @@ class SimPlant(Plant):
         self._queue: deque[tuple[int, np.ndarray]] = deque()
         self._latency_steps = round(terrain.noise.command_latency_s * PHYSICS_HZ)
         self._step = 0
+        self.physics_steps = 0  # every step this plant has taken, settling included
         self._seed: int | None = None
         self._rng = np.random.default_rng(0)
         self._friction = terrain.surface.friction
@@ -316,7 +317,8 @@ class SimPlant(Plant):
     def _physics_step(self) -> None:
         if self._hydro is not None:
             self._hydro.apply()
-        self._p.stepSimulation(physicsClientId=self._cid)
+        self._p.stepSimulation(self._cid)
+        self.physics_steps += 1
 
     def _send(self, urdf_targets: np.ndarray) -> None:
         # A DC servo's torque falls linearly with its speed, from stall torque at rest to
