@@ -179,7 +179,14 @@ class Guidance(StrictModel):
 
 
 class Noise(StrictModel):
-    """What varies between repeats in simulation; every draw comes from the run's seed."""
+    """What varies between repeats in simulation; every draw comes from the run's seed.
+
+    ``start_position_m`` and ``start_heading_deg``: standard deviations of the start pose
+    (per axis); ``friction_rel``: standard deviation of a relative jitter of the friction
+    coefficient, drawn once per repeat; ``marker_position_m``: standard deviation of each
+    marker coordinate at every camera frame; ``command_latency_s``: a fixed delay of every
+    joint command (rounded to physics steps), the radio and the servo's dead time.
+    """
 
     start_position_m: float = Field(0.01, ge=0.0, le=0.5)
     start_heading_deg: float = Field(2.0, ge=0.0, le=180.0)

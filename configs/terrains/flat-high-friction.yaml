@@ -1,7 +1,9 @@
 name: flat-high-friction
 description: Flat floor with a high-friction surface (rubber mat), the paper's terrain 2.
 surface:
-  friction: 1.0       # foot-ground Coulomb coefficient, as in the paper's simulation
+  # Foot-floor Coulomb coefficient (the simulator puts it on the feet, the ground keeps 1.0):
+  # rubber feet on a rubber mat, and the value of the paper's simulation.
+  friction: 1.0
   slope_deg: 0
   roughness: {bump_height_m: 0.0, bump_size_m: 0.05}
 course:
@@ -39,8 +41,9 @@ guidance:
   body_limit_deg: 15
   legs_limit_deg: 10
 noise:
-  start_position_m: 0.01
-  start_heading_deg: 2
-  friction_rel: 0.05
-  marker_position_m: 0.002
-  command_latency_s: 0.0
+  # What varies between repeats in simulation (standard deviations), all from the run's seed.
+  start_position_m: 0.01     # the robot put down by hand on a taped start mark
+  start_heading_deg: 2       # and aimed by eye
+  friction_rel: 0.05         # dust and wear change the floor's grip by a few per cent
+  marker_position_m: 0.002   # a colour blob's centroid from an overhead camera at ~2 mm/px
+  command_latency_s: 0.0     # off; set to the radio link's measured delay to study it

@@ -1,7 +1,9 @@
 name: flat-low-friction
 description: Flat floor with a low-friction surface (smooth laminate), the paper's terrain 1.
 surface:
-  friction: 0.35      # smooth floor against plastic feet
+  # Hard plastic feet on a smooth laminate floor: handbook values for plastic on smooth
+  # coated wood are 0.3-0.4.
+  friction: 0.35
   slope_deg: 0
   roughness: {bump_height_m: 0.0, bump_size_m: 0.05}
 course:
@@ -39,8 +41,9 @@ guidance:
   body_limit_deg: 15
   legs_limit_deg: 10
 noise:
-  start_position_m: 0.01
-  start_heading_deg: 2
-  friction_rel: 0.05
-  marker_position_m: 0.002
-  command_latency_s: 0.0
+  # What varies between repeats in simulation (standard deviations), all from the run's seed.
+  start_position_m: 0.01     # the robot put down by hand on a taped start mark
+  start_heading_deg: 2       # and aimed by eye
+  friction_rel: 0.05         # dust and wear change the floor's grip by a few per cent
+  marker_position_m: 0.002   # a colour blob's centroid from an overhead camera at ~2 mm/px
+  command_latency_s: 0.0     # off; set to the radio link's measured delay to study it

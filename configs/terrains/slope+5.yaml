@@ -1,9 +1,11 @@
 name: slope+5
 description: Rough ground rising at +5 degrees along the course (uphill), the paper's terrain 3.
 surface:
-  friction: 0.9
+  friction: 0.9       # rubber feet on a textured board: a little under the rubber mat
   slope_deg: 5        # positive: the course climbs
-  roughness: {bump_height_m: 0.006, bump_size_m: 0.08}   # seeded heightfield
+  # A seeded heightfield: bumps about 8 cm across, heights of sd 3 mm (about +-6 mm), the
+  # same ground (seed 0) under every repeat, as the real rough board is.
+  roughness: {bump_height_m: 0.006, bump_size_m: 0.08, seed: 0}
 course:
   start_xy_m: [0.0, 0.0]
   start_heading_deg: 0
@@ -39,8 +41,9 @@ guidance:
   body_limit_deg: 15
   legs_limit_deg: 10
 noise:
-  start_position_m: 0.01
-  start_heading_deg: 2
-  friction_rel: 0.05
-  marker_position_m: 0.002
-  command_latency_s: 0.0
+  # What varies between repeats in simulation (standard deviations), all from the run's seed.
+  start_position_m: 0.01     # the robot put down by hand on a taped start mark
+  start_heading_deg: 2       # and aimed by eye
+  friction_rel: 0.05         # dust and wear change the floor's grip by a few per cent
+  marker_position_m: 0.002   # a colour blob's centroid from an overhead camera at ~2 mm/px
+  command_latency_s: 0.0     # off; set to the radio link's measured delay to study it

@@ -5,7 +5,9 @@ surface:
   slope_deg: 0
   roughness: {bump_height_m: 0.0, bump_size_m: 0.05}
   water:
-    # Per-link hydrodynamics, hand-tuned as in the paper to match the robot roughly.
+    # Per-link hydrodynamics (allibot_cli/backends/sim/hydro.py), hand-tuned as in the paper
+    # to match the robot roughly: undulating at A_B = 30 deg, T = 2 s it swims ~3 cm/s,
+    # at 40 deg and 1.5 s ~7 cm/s.
     surface_height_m: 0.12     # water surface above the pool floor
     density_kg_m3: 1000        # fresh water
     # Linear drag per metre of link length and per unit speed (N*s/m^2), in the link frame.
@@ -14,9 +16,9 @@ surface:
     drag_axial_n_s_m2: 1.0
     drag_lateral_n_s_m2: 40.0
     drag_vertical_n_s_m2: 40.0
-    roll_drag_n_s: 0.1          # N*m*s per m of link length, roll damping about the long axis
-    leg_drag_ratio: 0.1        # thin legs: drag per metre scaled by their width over the body width
-    added_mass_lateral: 0.6    # fraction of displaced water mass added on the lateral axis
+    roll_drag_n_s: 0.1         # N*m*s per m of link length: roll damping about the long axis
+    leg_drag_ratio: 0.1        # legs are ~1/5 of the body's width and short: drag scaled down
+    added_mass_lateral: 0.6    # fraction of the displaced water mass added on the lateral axis
 course:
   start_xy_m: [0.0, 0.0]
   start_heading_deg: 0
@@ -50,8 +52,9 @@ guidance:
   body_limit_deg: 15
   legs_limit_deg: 0
 noise:
-  start_position_m: 0.01
-  start_heading_deg: 2
-  friction_rel: 0.0
-  marker_position_m: 0.002
-  command_latency_s: 0.0
+  # What varies between repeats in simulation (standard deviations), all from the run's seed.
+  start_position_m: 0.01     # the robot put down by hand on a taped start mark
+  start_heading_deg: 2       # and aimed by eye
+  friction_rel: 0.0          # nothing touches the pool floor
+  marker_position_m: 0.002   # a colour blob's centroid from an overhead camera at ~2 mm/px
+  command_latency_s: 0.0     # off; set to the radio link's measured delay to study it

@@ -8,14 +8,17 @@ measurements:
 - an HK 15328D is a standard-size servo of about 40 x 20 x 38 mm and ~56 g; every link that
   carries a servo is at least that big and heavy;
 - the body is five links, head | torso front | torso rear | tail 1 | tail 2, 0.09 + 0.14 +
-  0.14 + 0.10 + 0.10 m long with 5 mm gaps at the four yaw joints: 0.61 m nose to tail;
-- masses: head 0.15 kg (neck servo's horn plate, shell), torso front 0.40 kg (neck and two hip
-  servos, battery), torso rear 0.30 kg (torso servo, two hip servos), tail 1 0.10 kg (tail 2
-  servo), tail 2 0.06 kg (tail 1 servo); each thigh 0.07 kg (its knee servo), each shank with
-  its foot 0.03 kg: 1.41 kg in all, centre of mass 1.3 cm behind the middle of the hips;
+  0.14 + 0.10 + 0.10 m long with 5 mm gaps at the four yaw joints: 0.59 m nose to tail;
+  widths 7, 10, 10, 6 and 4.5 cm, heights 4-5 cm (a servo lying on its side, plus a shell);
+- masses: head 0.15 kg (the neck servo's horn plate, shell), torso front 0.40 kg (neck and two
+  hip servos, battery), torso rear 0.30 kg (torso servo, two hip servos), tail 1 0.10 kg (tail
+  2 servo), tail 2 0.06 kg (tail 1 servo); each thigh 0.07 kg (its knee servo), each shank
+  with its foot 0.03 kg: 1.41 kg in all, the centre of mass 1.5 mm behind the middle of the
+  hips (front hips at the torso front's centre, rear hips at the torso rear's, 0.145 m apart);
 - legs sprawl sideways: a horizontal thigh 6 cm from the hip (a yaw joint on the side of the
-  torso) to the knee, and a vertical shank 6 cm down to a 12 mm foot ball; with knees at 0 the
-  belly clears the floor by 4.7 cm.
+  torso) to the knee, and a 6 cm shank leaning 35 deg outwards at knee 0 to a 12 mm foot ball;
+  the belly clears the floor by 4.2 cm;
+- the links displace 2.4 litres, so in water the robot floats with its body about half under.
 
 Frames follow :mod:`allibot_cli.robot`: x forward, y left, z up, the base link is the torso
 front. Every joint axis is chosen so that the joint's positive angle is the shared physical
@@ -35,8 +38,9 @@ FOOT_RADIUS_M = 0.012
 THIGH_LENGTH_M = 0.06
 SHANK_LENGTH_M = 0.06
 # At knee 0 the shank leans outwards, as a sprawled reptile's does: lifting then raises the
-# foot by l (cos s - cos(s + knee)), 14 mm at a 25 deg knee, instead of 6 mm from vertical.
+# foot by l (cos s - cos(s + knee)), 19 mm at a 25 deg knee, instead of 6 mm from vertical.
 SHANK_SPLAY_DEG = 35.0
+# Hips (and the body's centre) above the floor with every knee at 0.
 HIP_HEIGHT_M = SHANK_LENGTH_M * math.cos(math.radians(SHANK_SPLAY_DEG)) + FOOT_RADIUS_M
 JOINT_GAP_M = 0.005
 LEG_MASS_KG = (0.07, 0.03)  # thigh, shank with foot
