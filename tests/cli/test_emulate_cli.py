@@ -39,8 +39,9 @@ def test_emulate_prints_its_pty_and_camera_answers_and_cleans_up_on_ctrl_c(tmp_p
         assert post(base, "/board/on")["ok"]
     finally:
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
+        _, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
+    out = "".join(proc.log_lines)
     assert "robot:" in out and "hello" in out and "stop" in out  # the robot's log
     assert "pty and port released" in err
     assert not link_path.exists()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -123,9 +124,17 @@ def wait_until(predicate, timeout_s: float = 5.0, poll_s: float = 0.02) -> bool:
     return predicate()
 
 
-def marker_errors_m(recording: dict, truth_frames: list[list[float]]) -> np.ndarray:
+def marker_errors_m(
+    recording: dict, truth_frames: list[list[float]], window_s: float = 0.0
+) -> np.ndarray:
     """For each frame the host used, the larger of its two markers' distance from where the
-    emulator drew them in the newest frame rendered before the host received it."""
+    emulator drew them.
+
+    The host knows when a frame arrived, not which one it was: with ``window_s`` 0 it is
+    compared with the newest frame rendered before it arrived; on a busy machine frames can
+    arrive a few frames late, so with ``window_s`` > 0 it is compared with the best match
+    among the frames rendered in that window before its arrival.
+    """
     truth = np.asarray(truth_frames, float)
     times, drawn = truth[:, 1], truth[:, 2:]
     frames = recording["frames"]
@@ -135,13 +144,14 @@ def marker_errors_m(recording: dict, truth_frames: list[list[float]]) -> np.ndar
     ):
         if front is None or rear is None:
             continue
-        i = int(np.searchsorted(times, t)) - 1
-        errors.append(
-            max(
-                float(np.linalg.norm(np.asarray(front) - drawn[i, :2])),
-                float(np.linalg.norm(np.asarray(rear) - drawn[i, 2:])),
-            )
+        last = int(np.searchsorted(times, t)) - 1
+        first = min(int(np.searchsorted(times, t - window_s)), last)
+        candidates = drawn[first : last + 1]
+        err = np.maximum(
+            np.linalg.norm(candidates[:, :2] - np.asarray(front), axis=1),
+            np.linalg.norm(candidates[:, 2:] - np.asarray(rear), axis=1),
         )
+        errors.append(float(err.min()))
     return np.asarray(errors)
 
 
@@ -160,14 +170,20 @@ def start_emulate_cli(args: list[str], cwd: Path) -> tuple[subprocess.Popen, dic
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
     info: dict[str, str] = {}
+    wanted = {"serial", "camera", "reset", "calibrate"}
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not {"serial", "camera", "reset"} <= set(info):
+    while time.monotonic() < deadline and not wanted <= set(info):
         line = proc.stdout.readline()
         if not line:
             break
         key, _, value = line.partition(": ")
         info[key.strip()] = value.strip()
-    if not {"serial", "camera", "reset"} <= set(info):
+    if not wanted <= set(info):
         proc.kill()
         raise AssertionError(f"allibot emulate did not start: {info} {proc.stderr.read()}")
+    # Keep reading its log, or a full pipe would stall the emulator's serial loop.
+    proc.log_lines = []
+    threading.Thread(
+        target=lambda: proc.log_lines.extend(iter(proc.stdout.readline, "")), daemon=True
+    ).start()
     return proc, info
