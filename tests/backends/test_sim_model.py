@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from allibot_cli.backends import load_backend
 from allibot_cli.backends.sim import model
 from allibot_cli.config import load_terrain
+from allibot_cli.core.guidance import centroid, heading
 from allibot_cli.robot import JOINT_NAMES, SERVO_SPEED_RAD_S, SERVO_TORQUE_NM
+from tests.backends.terrains import variant
 
 
 def test_the_simulated_robot_has_the_documented_size_mass_and_joints():
@@ -33,5 +37,26 @@ def test_the_simulated_robot_has_the_documented_size_mass_and_joints():
         # Standing at rest, only the four feet touch the floor.
         touching = {c[3] for c in p.getContactPoints(bodyA=body, physicsClientId=cid)}
         assert touching == {plant._joints[i] for i in (5, 7, 9, 11)}
+    finally:
+        plant.close()
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, -135.0])
+def test_the_robot_starts_on_the_course_start_facing_the_course_heading(heading_deg):
+    exact = {"start_position_m": 0, "start_heading_deg": 0, "marker_position_m": 0}
+    terrain = variant(
+        "slope+5",
+        course={"start_xy_m": [0.3, -0.2], "start_heading_deg": heading_deg},
+        noise=exact,
+    )
+    plant = load_backend("sim").create_plant(terrain)
+    try:
+        plant.reset(4)
+        obs = plant.observe()
+        assert centroid(obs.front_xy, obs.rear_xy) == pytest.approx([0.3, -0.2], abs=0.005)
+        assert math.degrees(heading(obs.front_xy, obs.rear_xy)) == pytest.approx(
+            heading_deg, abs=2.0
+        )
+        assert max(map(abs, obs.tilt_rad)) < math.radians(5)  # standing, not tipped over
     finally:
         plant.close()

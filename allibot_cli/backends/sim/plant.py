@@ -37,6 +37,7 @@ SETTLE_S = 0.3
 # to track a 3 s trot within a few degrees, below what makes the contact solver jitter.
 POSITION_GAIN = 0.3
 SPAWN_CLEARANCE_M = 0.002
+SPAWN_FOOTPRINT_M = 0.35  # half-side of the square the robot may stand on at the start
 # The torque-speed line of the servo model never drops below this fraction of stall torque,
 # so a joint that overshoots its speed limit can still be braked.
 MIN_TORQUE_FRACTION = 0.1
@@ -146,6 +147,8 @@ class SimPlant(Plant):
         p, cid, body = self._p, self._cid, self._body
         for j in self._joints:
             p.resetJointState(body, j, 0.0, 0.0, physicsClientId=cid)
+        p.resetBasePositionAndOrientation(body, (0, 0, 1), (0, 0, 0, 1), physicsClientId=cid)
+        p.performCollisionDetection(physicsClientId=cid)  # AABBs of the pose just set
         # Link boxes for the hydrodynamics, read at rest and unrotated: the AABB then is the
         # link-frame box (exact for the built-in model's axis-aligned links).
         self._rest_extents = np.array(
@@ -156,7 +159,9 @@ class SimPlant(Plant):
         )
         orn = p.getQuaternionFromEuler((0.0, 0.0, yaw))
         p.resetBasePositionAndOrientation(body, (0, 0, 1), orn, physicsClientId=cid)
-        front, rear = self._link_xy(self._front_link), self._link_xy(self._rear_link)
+        p.performCollisionDetection(physicsClientId=cid)
+        front = self._link_xy(self._front_link, kinematics=True)
+        rear = self._link_xy(self._rear_link, kinematics=True)
         cx, cy = 0.5 * (front + rear)
         lowest = min(
             p.getAABB(body, link, physicsClientId=cid)[0][2]
@@ -168,16 +173,25 @@ class SimPlant(Plant):
             base_z, _ = p.getBasePositionAndOrientation(body, physicsClientId=cid)
             dz = water.surface_height_m - base_z[2]
         else:
-            dz = self._ground.height_at(x, y) + SPAWN_CLEARANCE_M - lowest
+            # Just above the highest bump under the robot, so no foot starts inside the ground.
+            ground = self._ground.max_height_near(x, y, SPAWN_FOOTPRINT_M)
+            dz = ground + SPAWN_CLEARANCE_M - lowest
         p.resetBasePositionAndOrientation(
             body, (x - cx, y - cy, 1.0 + dz), orn, physicsClientId=cid
         )
 
-    def _link_xy(self, link: int) -> np.ndarray:
+    def _link_xy(self, link: int, kinematics: bool = False) -> np.ndarray:
+        """A link's centre of mass on the floor; ``kinematics`` after a teleport (the cached
+        link poses are those of the last physics step)."""
         if link < 0:
             pos = self._p.getBasePositionAndOrientation(self._body, physicsClientId=self._cid)[0]
         else:
-            pos = self._p.getLinkState(self._body, link, physicsClientId=self._cid)[0]
+            pos = self._p.getLinkState(
+                self._body,
+                link,
+                computeForwardKinematics=int(kinematics),
+                physicsClientId=self._cid,
+            )[0]
         return np.array(pos[:2])
 
     def _setup_hydro(self) -> None:

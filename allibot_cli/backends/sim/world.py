@@ -52,15 +52,17 @@ class Ground:
         self.surface = surface
         self._heights = roughness_heights(surface) if surface.roughness.bump_height_m > 0 else None
 
-    def height_at(self, x: float, y: float) -> float:
-        """Ground height under (x, y), nearest cell; 0 on a plane."""
+    def max_height_near(self, x: float, y: float, radius_m: float) -> float:
+        """Highest ground within a square of half-side ``radius_m`` around (x, y); 0 on a plane."""
         if self._heights is None:
             return 0.0
-        i = round((x - FIELD_X_M[0]) / FIELD_CELL_M)
-        j = round((y - FIELD_Y_M[0]) / FIELD_CELL_M)
-        i = min(max(i, 0), self._heights.shape[0] - 1)
-        j = min(max(j, 0), self._heights.shape[1] - 1)
-        return float(self._heights[i, j])
+        i0, j0 = (
+            round((v - lo - radius_m) / FIELD_CELL_M)
+            for v, lo in ((x, FIELD_X_M[0]), (y, FIELD_Y_M[0]))
+        )
+        n = round(2 * radius_m / FIELD_CELL_M) + 1
+        patch = self._heights[max(i0, 0) : max(i0 + n, 1), max(j0, 0) : max(j0 + n, 1)]
+        return float(patch.max()) if patch.size else 0.0
 
     def build(self, p, cid: int) -> int:
         p.setGravity(*gravity_vector(self.surface.slope_deg), physicsClientId=cid)
