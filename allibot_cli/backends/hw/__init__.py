@@ -87,7 +87,14 @@ class HwBackend(Backend):
             calibration_file = str(given)
             calibration = load_calibration_file(Path(calibration_file))
         rate = options.get("command_rate_hz")
-        rate = float(terrain.evaluation.control_rate_hz if rate is None else rate)
+        control = float(terrain.evaluation.control_rate_hz)
+        rate = control if rate is None else float(rate)
+        if rate < control:
+            raise UsageError(
+                f"--command-rate-hz {rate:g} is below terrain {terrain.name!r}'s control rate "
+                f"{control:g} Hz (evaluation.control_rate_hz): every tick sends its command; "
+                f"allowed: {control:g} Hz or more"
+            )
         baud = options.get("baud")
         return dict(
             serial=str(serial),

@@ -38,6 +38,7 @@ START_TOLERANCE_M = 0.15  # how far from the start pose a returned robot may sta
 READY_TIMEOUT_S = 120.0
 READY_NOTE_S = 5.0  # repeat the "waiting" note this often
 TICK_JITTER_FRACTION = 0.25
+POLL_S = 0.001  # how often a wait for the next frame looks for it
 
 
 class HwPlant(Plant):
@@ -142,7 +143,6 @@ class HwPlant(Plant):
         frame, t = got
         if self._t0 is None:
             self._t0 = t
-            self.stream.anchor(t)
         tracked = self.tracker.process(frame, t - self._t0)
         goal = tracked.goal_xy if tracked.goal_seen else None
         self._record_frame(t, tracked.front_xy, tracked.rear_xy, goal)
@@ -271,18 +271,30 @@ class HwPlant(Plant):
         self._causes[msg.seq] = None if cause is None else cause - t0
 
     def _fresh_frame(self, wait_s: float) -> tuple[np.ndarray, float] | None:
-        """A frame newer than the last one used (waiting up to ``wait_s``), or the newest one
-        if it is young enough; None when the camera delivers nothing fresh (a dropout)."""
+        """The frame that opens this tick: one newer than the last used that arrived no earlier
+        than half a period before the tick (waiting up to ``wait_s`` for it), else the newest
+        one if it is young enough; None when the camera delivers nothing fresh (a dropout)."""
         from allibot_cli.vision.source import CameraError
 
         deadline = time.monotonic() + wait_s
-        while self.grabber.frames_read <= self._frames_used and time.monotonic() < deadline:
+        due = -math.inf if self._tick_s is None else self._tick_s - 0.5 * self._dt
+        while time.monotonic() < deadline:
+            if self.grabber.frames_read > self._frames_used:
+                try:
+                    frame, t = self.grabber.latest(self._max_age_s)
+                except CameraError:
+                    return None
+                if t >= due:
+                    return self._use(frame, t)
             self.stream.service()  # the command stream keeps its rate while we wait
-            time.sleep(0.0005)
+            time.sleep(POLL_S)
         try:
             frame, t = self.grabber.latest(self._max_age_s)
         except CameraError:
             return None
+        return self._use(frame, t)
+
+    def _use(self, frame: np.ndarray, t: float) -> tuple[np.ndarray, float]:
         self._frames_used = self.grabber.frames_read
         self._last_frame_t = self._tick_s = t
         return frame, t
