@@ -191,10 +191,11 @@ class CameraView:
         pose = self.robot.pose()
         h = self.robot.marker_height_m
         red, green, blue = self._colours
+        # Painted in order: the goal on the floor first, so the robot passing over it hides it.
         markers: list[Any] = [
+            RenderedMarker(self.robot.goal_xy, 0.0, blue, MARKER_RADIUS_M),
             RenderedMarker(tuple(pose.front_xy), h, red, MARKER_RADIUS_M),
             RenderedMarker(tuple(pose.rear_xy), h, green, MARKER_RADIUS_M),
-            RenderedMarker(self.robot.goal_xy, 0.0, blue, MARKER_RADIUS_M),
         ]
         drawn = (*map(float, pose.front_xy), *map(float, pose.rear_xy))
         return self.camera.render(markers), drawn
