@@ -6,10 +6,10 @@ deadlines, as a control loop would) and measures, per frame, the time from the h
 call to the robot firmware accepting it (the emulator paces bytes to the baud, so this
 includes the frame's time on the wire), and the command rate achieved at both ends.
 
-``camera_to_command``: starts ``allibot emulate --stamp-frames`` (its own process, as a robot
-is), runs repeats of the hw plant's episode on it, and measures the time from a camera
-frame's capture (the emulator's render time, found by the number stamped into the frame) to
-the command it caused being written to the serial device, and the command rate achieved.
+``camera_to_command``: starts ``allibot emulate`` (its own process, as a robot is), runs
+repeats of the hw plant's episode on it, and measures the time from a camera frame's capture
+(the emulator's render time of the frame with that number on the stream) to the command it
+caused being written to the serial device, and the command rate achieved.
 Targets: median under 20 ms, the configured rate held within 2%. Prints JSON.
 
     .venv/bin/python benchmarks/link_latency.py --baud 57600 --rate-hz 50 --seconds 10
@@ -98,21 +98,10 @@ def camera_to_command(repeats: int, seed: int) -> dict:
     import yaml
 
     from allibot_cli.backends.hw import HwBackend
-    from allibot_cli.backends.hw.plant import HwPlant
     from allibot_cli.config.loading import load_terrain, terrain_text
     from allibot_cli.core.episode import run_episode
     from allibot_cli.core.params import GaitParams
-    from allibot_cli.emulator.camera_view import read_stamp
     from allibot_cli.vision.calibration import FloorCalibration
-
-    captured: dict[int, int] = {}  # host frame arrival (ns) -> stamped frame number
-
-    class StampReadingPlant(HwPlant):
-        def _fresh_frame(self, wait_s):
-            got = super()._fresh_frame(wait_s)
-            if got is not None:
-                captured[round(got[1] * 1e9)] = read_stamp(got[0])
-            return got
 
     with tempfile.TemporaryDirectory() as tmp:
         data = yaml.safe_load(terrain_text("flat-high-friction"))
@@ -122,7 +111,7 @@ def camera_to_command(repeats: int, seed: int) -> dict:
         course_path.write_text(yaml.safe_dump(data), encoding="utf-8")
         allibot = str(Path(sys.executable).with_name("allibot"))
         emu = subprocess.Popen(
-            [allibot, "emulate", "--terrain", str(course_path), "--stamp-frames"],
+            [allibot, "emulate", "--terrain", str(course_path)],
             stdout=subprocess.PIPE,
             text=True,
         )
@@ -139,14 +128,13 @@ def camera_to_command(repeats: int, seed: int) -> dict:
                 f'{sys.executable} -c "import urllib.request as u; '
                 f"u.urlopen(u.Request('{base}/reset', method='POST'))\""
             )
-            options = HwBackend.plant_arguments(
+            plant = HwBackend().create_plant(
                 terrain,
                 serial=info["serial"],
                 source=info["camera"],
                 operator=f"command:{reset}",
                 calibration=FloorCalibration.model_validate(cal),
             )
-            plant = StampReadingPlant(terrain, **options)
             gait = GaitParams.from_symbols({"A_K": 25, "A_B": 20, "T": 2, "A_H": 30, "N_dphi": 1})
             latencies, rates, outcomes = [], [], []
             try:
@@ -156,14 +144,17 @@ def camera_to_command(repeats: int, seed: int) -> dict:
                     rec = result.recording
                     t0 = rec["t0_monotonic_s"]
                     truth = json.load(urllib.request.urlopen(f"{base}/truth?since={t0 - 1}"))
-                    capture_s = {int(i): t for i, t, *_ in truth["frames"]}
+                    # The stream's frames by their number on the plant's connection.
+                    connection = truth["frames"][-1][6]
+                    capture_s = {
+                        int(row[7]): row[1] for row in truth["frames"] if row[6] == connection
+                    }
+                    numbers = dict(zip(rec["frames"]["t_s"], rec["frames"]["number"], strict=True))
                     cmds = rec["commands"]
                     for t_cmd, t_frame in zip(cmds["t_s"], cmds["frame_t_s"], strict=True):
-                        if t_frame is None:
-                            continue
-                        index = captured.get(round((t0 + t_frame) * 1e9))
-                        if index in capture_s:
-                            latencies.append(1000 * (t0 + t_cmd - capture_s[index]))
+                        number = numbers.get(t_frame)
+                        if number in capture_s:
+                            latencies.append(1000 * (t0 + t_cmd - capture_s[number]))
                     t = cmds["t_s"]
                     rates.append((len(t) - 1) / (t[-1] - t[0]))
             finally:

@@ -50,13 +50,6 @@ def emulate(
         bool, typer.Option(help="Start by showing the chessboard tour (for allibot calibrate).")
     ] = False,
     seed: Annotated[int, typer.Option(help="Seed of the faults, noise and start poses.")] = 0,
-    stamp_frames: Annotated[
-        bool,
-        typer.Option(
-            help="Write each frame's number into its top-left corner (benchmarks/link_latency.py "
-            "matches frames to their capture times by it).",
-        ),
-    ] = False,
 ) -> None:
     """Run a virtual Alli-bot until interrupted: the robot's firmware on a pseudo-terminal
     driving the simulated robot in real time, seen by a virtual overhead camera."""
@@ -85,9 +78,7 @@ def emulate(
     )
     server = None
     try:
-        view = CameraView(
-            robot, width=width, height=height, seed=seed, board=board, stamp=stamp_frames
-        )
+        view = CameraView(robot, width=width, height=height, seed=seed, board=board)
         try:
             server = EmulatorServer(robot, view, port=camera_port, fps=fps)
         except OSError as exc:

@@ -11,7 +11,8 @@ first view is always the reference one, flat with its first inner corner at the 
 Camera dropouts (``--faults camera_dropout=P``, or :meth:`CameraView.set_camera` by hand)
 hold the stream: no frame is delivered while the camera is out, as when a USB camera stalls.
 
-Ground truth: every rendered frame's monotonic time and the marker positions drawn in it.
+Ground truth: every rendered frame's monotonic time, the marker positions drawn in it, and its
+number on the stream connection that got it (the count the host's frame grabber keeps).
 """
 
 from __future__ import annotations
@@ -53,19 +54,6 @@ HELD_POSES = [
     (1.0, 0.3, 0.5, 35, 200, 15),
     (0.5, 0.3, 0.7, 30, -60, -25),
 ]
-STAMP_BITS, STAMP_BLOCK = 16, 8
-
-
-def stamp_frame(frame: np.ndarray, index: int) -> None:
-    """Write ``index`` into the top-left corner as black/white blocks (for the benchmark)."""
-    for b in range(STAMP_BITS):
-        frame[:STAMP_BLOCK, b * STAMP_BLOCK : (b + 1) * STAMP_BLOCK] = 255 * ((index >> b) & 1)
-
-
-def read_stamp(frame: np.ndarray) -> int:
-    cells = frame[:STAMP_BLOCK, : STAMP_BITS * STAMP_BLOCK].mean(axis=(0, 2))
-    bits = cells.reshape(STAMP_BITS, STAMP_BLOCK).mean(axis=1) > 127
-    return int(sum(1 << b for b in range(STAMP_BITS) if bits[b]))
 
 
 class CameraView:
@@ -79,7 +67,6 @@ class CameraView:
         height: int = 480,
         seed: int = 0,
         board: bool = False,
-        stamp: bool = False,
         noise_sigma: float = 2.0,
     ):
         from allibot_cli.vision.virtual_camera import (
@@ -107,7 +94,6 @@ class CameraView:
         # Flat and held views alternate, so that a short capture gets both kinds.
         self._tour = [b for pair in zip(floor, held, strict=False) for b in pair]
         self._tour += floor[len(held) :]
-        self.stamp = stamp
         self._board = board
         self._tour_start = time.monotonic()
         self._render_lock = threading.Lock()
@@ -120,7 +106,12 @@ class CameraView:
         self._dropout_p, self._dropout_s = spec.camera_dropout, spec.camera_dropout_ms / 1000
         self._rng = random.Random(seed * 2 + 7)
         self._count = 0
-        self.frames: deque[tuple[int, float, tuple[float, ...] | None]] = deque(maxlen=200_000)
+        # (index, render time, marker positions drawn or None, stream connection, its frame #)
+        self.frames: deque[tuple[int, float, tuple[float, ...] | None, int, int]] = deque(
+            maxlen=200_000
+        )
+        self._client = threading.local()  # the stream connection this thread serves
+        self._connections = 0
 
     # -- controls -----------------------------------------------------------------------------
 
@@ -140,8 +131,12 @@ class CameraView:
             self._state.notify_all()
 
     def client_connected(self) -> None:
+        """A stream client connected (called in the thread that will serve it)."""
         with self._state:
             self._tour_start = time.monotonic()
+            self._connections += 1
+            self._client.id = self._connections
+        self._client.served = 0
 
     def close(self) -> None:
         with self._state:
@@ -153,8 +148,10 @@ class CameraView:
         return self._dropouts
 
     def truth(self, since_s: float = 0.0) -> list[list[float]]:
-        """``[index, time_s, front x, y, rear x, y]`` of each robot frame rendered since."""
-        return [[i, t, *xy] for i, t, xy in list(self.frames) if t >= since_s and xy is not None]
+        """``[index, time_s, front x, y, rear x, y, connection, number]`` of each robot frame
+        rendered since ``since_s``: ``number`` counts the frames served on that stream
+        connection (1 = its first), which is the count a reader of the stream sees."""
+        return [[i, t, *xy, c, n] for i, t, xy, c, n in list(self.frames) if t >= since_s and xy]
 
     # -- frames -------------------------------------------------------------------------------
 
@@ -172,9 +169,10 @@ class CameraView:
             else:
                 frame, drawn = self._robot_frame()
             now = time.monotonic()
-            self.frames.append((index, now, drawn))
-        if self.stamp:
-            stamp_frame(frame, index)
+            connection = getattr(self._client, "id", 0)
+            if connection:
+                self._client.served += 1
+            self.frames.append((index, now, drawn, connection, getattr(self._client, "served", 0)))
         return frame
 
     def _wait_while_out(self) -> None:

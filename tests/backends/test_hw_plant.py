@@ -158,7 +158,7 @@ def test_a_repeat_past_its_timeout_stops_the_robot(emulator, course):
     with _closing(make_plant(emulator, quick, operator="auto")) as p:
         began = time.monotonic()
         result = run_episode(p, quick, GAIT, seed=5)
-    assert result.outcome == "timeout"
+    assert result.outcome == "timeout", result.message
     assert 1.5 <= result.travel_time_s < 1.7
     assert wait_until(lambda: robot_stopped_after(emulator, began), 2.0)
 
@@ -240,5 +240,5 @@ def test_allibot_run_on_the_hw_backend_past_its_timeout(emulator, course, tmp_pa
     )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert out["repeats"][0]["outcome"] == "timeout"
+    assert out["repeats"][0]["outcome"] == "timeout", out["repeats"][0]["message"]
     assert wait_until(lambda: robot_stopped_after(emulator, began), 2.0)

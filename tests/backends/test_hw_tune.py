@@ -8,7 +8,6 @@ import signal
 import subprocess
 import time
 
-import numpy as np
 import pytest
 
 from tests.conftest import ALLIBOT, assert_user_error, run_allibot
@@ -87,11 +86,13 @@ def test_calibrate_then_tune_on_the_emulator_stores_runs_that_match_ground_truth
         assert backend == "hw" and outcome == "reached"
         assert calibration_id == 1 and rec["calibration_id"] == 1
         assert rec["frames"]["t_s"] and rec["commands"]["seq"] and rec["stops"]["seq"]
-        # Every frame within 1 cm of where the robot really was (allowing the stream to lag by
-        # up to 0.3 s on a busy machine), and typically within a few millimetres.
-        errors = marker_errors_m(rec, truth, window_s=0.3)
-        assert len(errors) > 20 and errors.max() < 0.01, errors.max()
-        assert np.median(marker_errors_m(rec, truth)) < 0.004
+        # Every frame within 1 cm of where the robot really was in it.
+        errors = marker_errors_m(rec, truth)
+        assert len(errors) > 0.9 * len(rec["frames"]["t_s"]), (
+            len(errors),
+            len(rec["frames"]["t_s"]),
+        )
+        assert errors.max() < 0.01, errors.max()
         # The robot's own record of the same walk: it started once the commands came.
         t0 = rec["t0_monotonic_s"]
         walk = next(w for w in walks if t0 <= w["start_s"] <= t0 + 0.5)

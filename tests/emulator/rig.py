@@ -124,34 +124,35 @@ def wait_until(predicate, timeout_s: float = 5.0, poll_s: float = 0.02) -> bool:
     return predicate()
 
 
-def marker_errors_m(
-    recording: dict, truth_frames: list[list[float]], window_s: float = 0.0
-) -> np.ndarray:
+def marker_errors_m(recording: dict, truth_frames: list[list[float]]) -> np.ndarray:
     """For each frame the host used, the larger of its two markers' distance from where the
-    emulator drew them.
+    emulator drew them in that very frame.
 
-    The host knows when a frame arrived, not which one it was: with ``window_s`` 0 it is
-    compared with the newest frame rendered before it arrived; on a busy machine frames can
-    arrive a few frames late, so with ``window_s`` > 0 it is compared with the best match
-    among the frames rendered in that window before its arrival.
+    Frames are matched by their number in the stream: the host records how many frames its
+    grabber had read (``frames.number``), the emulator how many it served on each connection.
+    The connection is the one that streamed during the episode. (Matching by time would not
+    do: on a busy machine a stalled reader receives frames late, in a burst.)
     """
     truth = np.asarray(truth_frames, float)
-    times, drawn = truth[:, 1], truth[:, 2:]
     frames = recording["frames"]
+    times = np.asarray(frames["monotonic_s"])
+    during = truth[(truth[:, 1] >= times.min()) & (truth[:, 1] <= times.max())]
+    connections, counts = np.unique(during[:, 6], return_counts=True)
+    rows = truth[truth[:, 6] == connections[np.argmax(counts)]]
+    drawn = {int(n): row[2:6] for n, row in zip(rows[:, 7], rows, strict=True)}
     errors = []
-    for t, front, rear in zip(
-        frames["monotonic_s"], frames["front_xy"], frames["rear_xy"], strict=True
+    for number, front, rear in zip(
+        frames["number"], frames["front_xy"], frames["rear_xy"], strict=True
     ):
-        if front is None or rear is None:
+        if front is None or rear is None or number is None or number not in drawn:
             continue
-        last = int(np.searchsorted(times, t)) - 1
-        first = min(int(np.searchsorted(times, t - window_s)), last)
-        candidates = drawn[first : last + 1]
-        err = np.maximum(
-            np.linalg.norm(candidates[:, :2] - np.asarray(front), axis=1),
-            np.linalg.norm(candidates[:, 2:] - np.asarray(rear), axis=1),
+        xy = drawn[number]
+        errors.append(
+            max(
+                float(np.linalg.norm(np.asarray(front) - xy[:2])),
+                float(np.linalg.norm(np.asarray(rear) - xy[2:])),
+            )
         )
-        errors.append(float(err.min()))
     return np.asarray(errors)
 
 

@@ -102,6 +102,7 @@ class HwPlant(Plant):
         self._frames_used = 0
         self._last_frame_t: float | None = None
         self._tick_s: float | None = None
+        self._frame_number: int | None = None
         self._t0: float | None = None
         self._reset_episode_log()
 
@@ -138,14 +139,14 @@ class HwPlant(Plant):
         if got is None:
             if self._t0 is None:
                 self._t0 = now
-            self._record_frame(now, None, None, None)
+            self._record_frame(now, None, None, None, None)
             return Observation(now - self._t0, None, None)
         frame, t = got
         if self._t0 is None:
             self._t0 = t
         tracked = self.tracker.process(frame, t - self._t0)
         goal = tracked.goal_xy if tracked.goal_seen else None
-        self._record_frame(t, tracked.front_xy, tracked.rear_xy, goal)
+        self._record_frame(t, tracked.front_xy, tracked.rear_xy, goal, self._frame_number)
         if tracked.robot_seen:
             self._check_arena(tracked.centroid_xy)
         return Observation(t - self._t0, tracked.front_xy, tracked.rear_xy, goal)
@@ -250,6 +251,7 @@ class HwPlant(Plant):
         self._frames: dict[str, list[Any]] = {
             "t_s": [],
             "monotonic_s": [],
+            "number": [],  # the frame's count in the camera stream (None: not known)
             "front_xy": [],
             "rear_xy": [],
             "goal_xy": [],
@@ -257,10 +259,11 @@ class HwPlant(Plant):
         self._causes: dict[int, float | None] = {}
         self._cause_t: float | None = None
 
-    def _record_frame(self, t: float, front, rear, goal) -> None:
+    def _record_frame(self, t: float, front, rear, goal, number: int | None) -> None:
         f = self._frames
         f["t_s"].append(t - self._t0)
         f["monotonic_s"].append(t)
+        f["number"].append(number)
         for key, xy in (("front_xy", front), ("rear_xy", rear), ("goal_xy", goal)):
             f[key].append(None if xy is None else [float(xy[0]), float(xy[1])])
 
@@ -279,23 +282,28 @@ class HwPlant(Plant):
         deadline = time.monotonic() + wait_s
         due = -math.inf if self._tick_s is None else self._tick_s - 0.5 * self._dt
         while time.monotonic() < deadline:
-            if self.grabber.frames_read > self._frames_used:
+            count = self.grabber.frames_read
+            if count > self._frames_used:
                 try:
                     frame, t = self.grabber.latest(self._max_age_s)
                 except CameraError:
                     return None
                 if t >= due:
-                    return self._use(frame, t)
+                    return self._use(frame, t, count)
             self.stream.service()  # the command stream keeps its rate while we wait
             time.sleep(POLL_S)
+        count = self.grabber.frames_read
         try:
             frame, t = self.grabber.latest(self._max_age_s)
         except CameraError:
             return None
-        return self._use(frame, t)
+        return self._use(frame, t, count)
 
-    def _use(self, frame: np.ndarray, t: float) -> tuple[np.ndarray, float]:
-        self._frames_used = self.grabber.frames_read
+    def _use(self, frame: np.ndarray, t: float, count_before: int) -> tuple[np.ndarray, float]:
+        count = self.grabber.frames_read
+        # The frame's number in the stream, when no newer one came in while it was taken.
+        self._frame_number = count if count == count_before else None
+        self._frames_used = count
         self._last_frame_t = self._tick_s = t
         return frame, t
 
