@@ -246,8 +246,22 @@ def replay(request: ReplayRequest) -> ReplayResult:
         replayed = _simulate(record, terrain, request)
         result.simulated = _summary(replayed)
         if record.backend == SIM:
-            result.max_deviation = stored.trajectory.max_deviation(replayed.trajectory)
-            result.deviation_by_field = _deviation_by_field(stored.trajectory, replayed.trajectory)
+            compared = replayed.trajectory
+            n = len(stored.trajectory.t_s)
+            if record.outcome == "aborted" and len(compared.t_s) > n:
+                # Ctrl-C cut the stored run short; the replay runs to the end, so only the
+                # samples both have can be compared.
+                compared = _prefix(compared, n)
+                result.notes.append(
+                    f"the run was aborted after {n} samples; compared over those, the replay "
+                    f"went on to {replayed.outcome}"
+                )
+            result.max_deviation = stored.trajectory.max_deviation(compared)
+            result.deviation_by_field = _deviation_by_field(stored.trajectory, compared)
+            if len(compared.t_s) != n:
+                result.notes.append(
+                    f"the replay has {len(compared.t_s)} samples, the stored run {n}"
+                )
             if result.max_deviation != 0.0 and record.allibot_version == __version__:
                 result.notes.append(
                     "the simulation did not reproduce the stored run although the allibot "
@@ -296,6 +310,14 @@ def _simulate(record: Any, terrain: Any, request: ReplayRequest) -> Any:
         return replayed
     finally:
         plant.close()
+
+
+def _prefix(trajectory: Any, n: int) -> Any:
+    from dataclasses import fields, replace
+
+    return replace(
+        trajectory, **{f.name: getattr(trajectory, f.name)[:n] for f in fields(trajectory)}
+    )
 
 
 def _deviation_by_field(a: Any, b: Any) -> dict[str, float]:

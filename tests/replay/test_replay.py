@@ -204,3 +204,48 @@ def test_replay_of_an_empty_or_missing_database(tmp_path):
         run_allibot("replay", "1", "--db", "empty.db", cwd=tmp_path),
         "run 1: no such run; none stored",
     )
+
+
+def test_a_run_cut_short_by_ctrl_c_is_compared_over_what_was_stored(tuned_study, tmp_path):  # noqa: F811
+    """The episode loop's own Ctrl-C path (KeyboardInterrupt during a tick) makes the run."""
+    from allibot_cli.backends import load_backend
+    from allibot_cli.config.loading import parse_terrain
+    from allibot_cli.core.episode import RepeatInterrupted, run_episode
+    from allibot_cli.core.params import GaitParams
+    from allibot_cli.store import open_store, record_from_result, storage_url
+
+    db = tmp_path / "aborted.db"
+    shutil.copy(tuned_study.db, db)
+    text = tuned_study.terrain.read_text()
+    terrain = parse_terrain(text, "course")
+    point = terrain.gait_point()
+
+    def interrupt_at_one_second(t: float, remaining: float) -> None:
+        if t >= 1.0:
+            raise KeyboardInterrupt
+
+    plant = load_backend("sim").create_plant(terrain)
+    try:
+        with pytest.raises(RepeatInterrupted) as caught:
+            run_episode(
+                plant, terrain, GaitParams.from_symbols(point), 99, on_tick=interrupt_at_one_second
+            )
+    finally:
+        plant.close()
+    aborted = caught.value.result
+    assert aborted.outcome == "aborted"
+    with open_store(storage_url(db)) as store, store.session() as session:
+        record = record_from_result(
+            aborted, repeat_index=0, backend="sim", terrain_name=terrain.name,
+            terrain_text=text, params=point, kind="run",
+        )  # fmt: skip
+        session.add(record)
+        session.flush()
+        run_id = record.id
+
+    proc = run_allibot("replay", str(run_id), "--db", str(db), "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["max_deviation"] == 0.0 and data["reproduced"] is True
+    assert data["simulated"]["samples"] > data["stored"]["samples"] == len(aborted.trajectory.t_s)
+    assert any("aborted after" in note for note in data["notes"])
