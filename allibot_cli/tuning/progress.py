@@ -25,7 +25,11 @@ class TuneProgress:
         self.budget, self.trials, self.repeats_per_trial = budget, complete, repeats
         self.repeats = complete * repeats
         self.best = best
-        self._draw()
+        if self.is_tty:
+            self._draw()
+        else:
+            self.stream.write(f"tuning: {self._status()}\n")
+            self.stream.flush()
 
     def __call__(self, event: dict[str, Any]) -> None:
         kind = event.get("type")
