@@ -77,8 +77,10 @@ def hw_backend_options(
         )
     from allibot_cli.backends.hw.operator import Operator
 
-    Operator.parse(operator or "prompt")  # refuse a bad --operator before anything is written
+    # Refuse what can be refused before anything is written to the database.
+    who = Operator.parse(operator or "prompt")
     options: dict[str, Any] = {"serial": serial, "calibration": _calibration(calibration, url)}
+    who.check_usable()
     for key, value in (
         ("baud", baud),
         ("source", source),

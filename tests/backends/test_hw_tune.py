@@ -158,3 +158,16 @@ def test_hw_options_are_checked_before_anything_runs(cli, tmp_path):
         cli("tune", "--backend", "hw", "--serial", "x", "--calibration", "none.yaml"),
         "calibration file none.yaml does not exist",
     )
+
+
+def test_prompting_the_operator_needs_a_terminal(cli, tmp_path):
+    from allibot_cli.vision.virtual_camera import overhead_camera
+    from tests.emulator.rig import truth_calibration
+
+    cal = tmp_path / "cal.yaml"
+    cal.write_text(truth_calibration(overhead_camera(), 0.086).to_yaml(), encoding="utf-8")
+    assert_user_error(
+        cli("tune", "--backend", "hw", "--serial", "x", "--calibration", str(cal)),
+        "--operator prompt asks on the terminal",
+        "--operator auto",
+    )

@@ -45,11 +45,10 @@ def course_config(path: Path):
     return load_terrain(str(path))
 
 
-def truth_calibration(view, marker_height_m: float):
-    """The virtual camera's own model as a stored-style calibration (id 1)."""
+def truth_calibration(c, marker_height_m: float):
+    """A virtual camera's own model (a PinholeCamera) as a stored-style calibration (id 1)."""
     from allibot_cli.vision.calibration import FloorCalibration
 
-    c = view.camera.camera
     return FloorCalibration(
         id=1,
         method="points",
@@ -84,7 +83,7 @@ class InProcessEmulator:
         ).start()
         self.view = CameraView(self.robot, seed=seed)
         self.server = EmulatorServer(self.robot, self.view).start()
-        self.calibration = truth_calibration(self.view, self.robot.marker_height_m)
+        self.calibration = truth_calibration(self.view.camera.camera, self.robot.marker_height_m)
 
     @property
     def base_url(self) -> str:
