@@ -191,6 +191,10 @@ def _summary(result: Any) -> RunSummary:
 
 
 def _check_request(request: ReplayRequest) -> None:
+    if request.run_id is not None and (request.study is not None or request.trial is not None):
+        raise UsageError("give either RUN_ID or --study NAME --trial N, not both")
+    if request.run_id is None and (request.study is None or request.trial is None):
+        raise UsageError("give a RUN_ID, or --study NAME and --trial N (see `allibot runs`)")
     if request.backend is not None and request.backend != SIM:
         raise UsageError(
             f"--backend {request.backend!r}: a stored run can only be replayed in simulation; "

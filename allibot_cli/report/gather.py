@@ -176,7 +176,7 @@ def _origins(trials: Sequence[Any], seed_points: int) -> dict[int, str]:
     return {t.number: origin(t) for t in trials}
 
 
-def _terrain_of_runs(study: str, runs: Sequence[Any]) -> tuple[Any, list[str]]:
+def _terrain_of_runs(runs: Sequence[Any]) -> tuple[Any, list[str]]:
     from allibot_cli.config.loading import parse_terrain
 
     notes = []
@@ -204,7 +204,7 @@ def study_report(study: Any, runs: Sequence[Any]) -> StudyReport:
         )
     if not runs:
         raise UsageError(f"study {name!r} has complete trials but no stored runs")
-    terrain, notes = _terrain_of_runs(name, runs)
+    terrain, notes = _terrain_of_runs(runs)
     origins = _origins(trials, settings.seed_points)
     points = {p.trial_number: p for p in point_results(study)}
     history = [
