@@ -10,7 +10,7 @@ Prints JSON:
   the per-trial Optuna writes (user attributes and tell), one real repeat's wall time, and the
   database's share of a trial's time (K repeats).
 
-Usage: .venv/bin/python benchmarks/tune_overhead.py [--proposals 7] [--rows 20]
+Usage: .venv/bin/python benchmarks/tune_overhead.py [--proposals 7] [--rows 20] [--torch-threads N]
 """
 
 from __future__ import annotations
@@ -147,10 +147,16 @@ def main() -> None:
     parser.add_argument("--proposals", type=int, default=7)
     parser.add_argument("--rows", type=int, default=20)
     parser.add_argument("--terrain", default="flat-high-friction")
+    parser.add_argument(
+        "--torch-threads", type=int, default=None, help="torch.set_num_threads [default: torch's]"
+    )
     args = parser.parse_args()
 
     import optuna
     import torch
+
+    if args.torch_threads is not None:
+        torch.set_num_threads(args.torch_threads)
 
     from allibot_cli.config.loading import load_terrain, terrain_text
     from allibot_cli.store import open_store, storage_url, terrain_sha256
