@@ -31,7 +31,9 @@ class MarkerDetection:
     windowed: bool = False
 
 
-_NOT_FOUND = np.zeros(0)
+# The coarse full-frame search runs on a frame about this wide: a marker stays a few pixels
+# across in it at the usual resolutions, and the cost no longer grows with the camera's.
+COARSE_WIDTH_PX = 320
 
 
 class MarkerDetector:
@@ -131,7 +133,7 @@ class MarkerDetector:
         """Every configured marker in a BGR frame, by name."""
         out: dict[str, MarkerDetection] = {}
         hsv_small = None
-        scale = self.settings.downscale
+        scale = self.settings.downscale or max(1, round(frame.shape[1] / COARSE_WIDTH_PX))
         win = self.settings.search_window_px
         for name in self.specs:
             found = None

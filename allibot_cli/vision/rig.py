@@ -59,7 +59,8 @@ class Detection(_Strict):
     min_area_px: float = Field(25.0, gt=0.0)
     min_roundness: float = Field(0.6, ge=0.0, le=1.0)
     search_window_px: int = Field(40, ge=8)
-    downscale: int = Field(2, ge=1, le=8)
+    # None: shrink to about COARSE_WIDTH_PX wide, whatever the camera resolution.
+    downscale: int | None = Field(None, ge=1, le=8)
     opening_px: int = Field(3, ge=0, le=15)
 
 

@@ -19,7 +19,7 @@ detection:
   min_area_px: 25             # smaller blobs count as not seen
   min_roundness: 0.6          # minor/major axis ratio of the blob; 1 is a circle
   search_window_px: 40        # half-size of the window searched around the last position
-  downscale: 2                # full-frame search runs on a frame this many times smaller
+  downscale: null             # full-frame search on a frame this many times smaller (null: ~320 px wide)
   opening_px: 3               # morphological opening that removes specks
 arena:
   x_m: [-0.5, 1.5]
