@@ -26,6 +26,7 @@ from allibot_cli.store.database import (
 from allibot_cli.store.runs import (
     MEASURED_OUTCOMES,
     RunRecord,
+    count_measured_runs,
     json_safe,
     measured_repeats,
     record_from_result,
@@ -43,6 +44,7 @@ __all__ = [
     "Base",
     "RunRecord",
     "Store",
+    "count_measured_runs",
     "display_url",
     "engine_kwargs",
     "json_safe",

@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import JSON, DateTime, Float, Index, Integer, String, Text, select
+from sqlalchemy import JSON, DateTime, Float, Index, Integer, String, Text, func, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from allibot_cli.store.base import Base
@@ -191,6 +191,16 @@ def measured_repeats(session: Session, study_name: str, point_number: int) -> di
     for record in session.scalars(stmt):
         out.setdefault(record.repeat_index, record)
     return out
+
+
+def count_measured_runs(session: Session, study_name: str, trial_numbers: Sequence[int]) -> int:
+    """How many measured repeats the given trials of a study hold."""
+    stmt = select(func.count(RunRecord.id)).where(
+        RunRecord.study_name == study_name,
+        RunRecord.trial_number.in_(list(trial_numbers)),
+        RunRecord.outcome.in_(MEASURED_OUTCOMES),
+    )
+    return int(session.scalar(stmt) or 0)
 
 
 def study_names_with_runs(session: Session) -> list[str]:

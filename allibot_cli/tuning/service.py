@@ -114,13 +114,14 @@ def tune(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with open_store(request.url) as store:
         storage = store.optuna_storage()
+        if request.warm_start_from is not None:
+            # A resumed study has the same space (else it is refused below); read before writing.
+            points += warm_start_points(
+                storage, request.warm_start_from, request.top, wanted.search_space
+            )
         lock = StudyLock(store, study_name)
         with lock.hold():
             study, settings, created, notes = _create_or_continue(storage, study_name, wanted, opts)
-        if request.warm_start_from is not None:
-            points += warm_start_points(
-                storage, request.warm_start_from, request.top, settings.search_space
-            )
         recovery = recover(study, storage, lock, settings.budget, points)
 
         complete_before = _complete(study)
@@ -151,14 +152,10 @@ def tune(
             reports, errors = _run_workers(specs, emit)
 
         complete = _complete(study)
-        from allibot_cli.store import MEASURED_OUTCOMES, runs_of_study
+        from allibot_cli.store import count_measured_runs
 
         with store.session() as session:
-            numbers = {t.number for t in complete}
-            measured = sum(
-                r.outcome in MEASURED_OUTCOMES and r.trial_number in numbers
-                for r in runs_of_study(session, study_name)
-            )
+            measured = count_measured_runs(session, study_name, [t.number for t in complete])
         return TuneResult(
             study_name=study_name,
             url=store.url,

@@ -42,3 +42,4 @@ def test_warm_start_from_a_missing_study(cli, tmp_path):
     proc = cli("tune", "--terrain", str(course), "--db", "t.db", "--warm-start-from", "nope")
     assert proc.returncode == 2
     assert "--warm-start-from 'nope': no such study" in proc.stderr
+    assert optuna.get_all_study_names(storage_url(tmp_path / "t.db")) == []  # none created
