@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from allibot_cli.errors import BackendError
 from allibot_cli.tuning.claims import HEARTBEAT_ATTR, StudyLock, claim_trial
 from allibot_cli.tuning.recovery import FAIL_REASON_ATTR, HEARTBEAT_S, POINT_ATTR, recover
 from allibot_cli.tuning.samplers import make_sampler, sampler_seed
@@ -61,6 +62,7 @@ class TrialInterrupted(Exception):
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+MAX_UNMEASURED_IN_A_ROW = 3
 
 
 class InterruptGuard:
@@ -148,6 +150,7 @@ class Worker:
         self.lock = StudyLock(self.store, spec.study_name)
         self.distributions = distributions_of_settings(self.settings)
         self.guard = InterruptGuard()
+        self.unmeasured_in_a_row = 0
         self.report = WorkerReport(worker_index=spec.worker_index)
         if spec.parent_pid is not None and self.settings.sampler == "gp":
             # Several workers share the cores; one GP fit per worker needs no thread pool.
@@ -315,6 +318,16 @@ class Worker:
                     "outcomes": [r.outcome for r in evaluation.repeats],
                 }
             )
+            self.unmeasured_in_a_row += 1
+            if self.unmeasured_in_a_row >= MAX_UNMEASURED_IN_A_ROW:
+                # A plant that fails every repeat would otherwise burn through trials forever.
+                last = evaluation.repeats[-1]
+                raise BackendError(
+                    f"{self.unmeasured_in_a_row} evaluations in a row measured nothing (every "
+                    f"repeat {last.outcome}); last: {last.message or 'no message'}"
+                )
+            return
+        self.unmeasured_in_a_row = 0
 
     def _fail_quietly(self, trial: Any, reason: str) -> None:
         from optuna.trial import TrialState

@@ -7,6 +7,7 @@ import sqlite3
 from pathlib import Path
 
 import optuna
+import pytest
 import yaml
 
 from allibot_cli.store import schema, storage_url
@@ -70,6 +71,7 @@ def test_database_from_a_newer_allibot_is_refused_untouched(cli, tmp_path):
     assert digest(db) == before
 
 
+@pytest.mark.slow
 def test_resuming_with_another_search_space_is_refused(cli, tmp_path):
     course = short_course(tmp_path)
     first = cli("tune", "--terrain", str(course), "--budget", "3", "--db", "t.db")

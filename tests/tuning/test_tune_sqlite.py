@@ -19,6 +19,7 @@ from tests.tuning.invariants import assert_study_consistent
 OPTUNA = Path(sys.executable).with_name("optuna")
 
 
+@pytest.mark.slow
 def test_small_study_completes_and_optuna_reads_it_back(cli, tmp_path):
     course = short_course(tmp_path)
     proc = cli("tune", "--terrain", str(course), "--db", "trials.db")
