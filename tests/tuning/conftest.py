@@ -49,7 +49,10 @@ def postgres_url() -> Iterator[str]:
     log = base / "server.log"
 
     def run(*cmd: str) -> None:
-        subprocess.run([*as_user, *cmd], check=True, capture_output=True, text=True)
+        proc = subprocess.run([*as_user, *cmd], capture_output=True, text=True)
+        if proc.returncode != 0:
+            server_log = log.read_text() if log.exists() else ""
+            raise RuntimeError(f"{cmd[0]} failed: {proc.stdout}{proc.stderr}{server_log}")
 
     run(initdb, "-D", str(data), "-U", "allibot", "-A", "trust", "--no-sync")
     options = f"-p {port} -k {base} -c listen_addresses=127.0.0.1 -c fsync=off"
