@@ -14,7 +14,9 @@ Use it by subclassing :class:`PlantContract` in a test module and providing two 
             plant.close()
 
 A backend that cannot replay a seed (a real rig) sets ``replays_seeds = False``; one whose
-robot does not move under the gait (a bench emulator) sets ``walks = False``.
+robot does not move under the gait (a bench emulator) sets ``walks = False``; one whose clock
+is the wall clock may run late on a busy machine and sets ``late_ticks_allowed`` (how many
+control ticks late ten ticks may end; a simulator's clock is exact).
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ def _trot(plant: Plant, terrain, seconds: float) -> list[Observation]:
 class PlantContract:
     replays_seeds = True
     walks = True
+    late_ticks_allowed = 0.5
 
     @pytest.fixture
     def terrain(self):
@@ -80,7 +83,8 @@ class PlantContract:
         for _ in range(10):
             plant.actuate(np.zeros(N_JOINTS))
             plant.advance(dt)
-        assert plant.observe().time_s - t0 == pytest.approx(10 * dt, abs=0.5 * dt)
+        elapsed = plant.observe().time_s - t0
+        assert 9.5 * dt <= elapsed <= (10 + self.late_ticks_allowed) * dt, elapsed / dt
 
     def test_the_trot_walks_the_robot_head_first(self, plant, terrain):
         if not self.walks:
