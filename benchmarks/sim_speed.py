@@ -60,7 +60,9 @@ def bare_engine(seconds: float) -> float:
         plant.close()
 
 
-def full_loop(name: str, seconds: float, seed: int = 0, before_run=None) -> dict[str, float]:
+def full_loop(
+    name: str, seconds: float, seed: int = 0, before_run=None, share: bool = False
+) -> dict[str, float]:
     from allibot_cli.backends import load_backend
     from allibot_cli.core.episode import run_episode
     from allibot_cli.core.params import GaitParams
@@ -70,17 +72,21 @@ def full_loop(name: str, seconds: float, seed: int = 0, before_run=None) -> dict
     try:
         point = SWIM if terrain.is_swimming else GAIT
         params = GaitParams.from_symbols(terrain.gait_point(point))
-        p = plant._p
-        step = p.stepSimulation
+        p, cid = plant._p, plant._cid
         in_step = 0.0
+        physics_step = plant._physics_step
+        if share:
+            # The plant's physics step with the engine's own share timed (same work).
+            def timed_physics_step() -> None:
+                nonlocal in_step
+                if plant._hydro is not None:
+                    plant._hydro.apply()
+                t = time.perf_counter()
+                p.stepSimulation(cid)
+                in_step += time.perf_counter() - t
+                plant.physics_steps += 1
 
-        def timed_step(cid):
-            nonlocal in_step
-            t = time.perf_counter()
-            step(cid)
-            in_step += time.perf_counter() - t
-
-        plant._p = _Patched(p, timed_step)
+            plant._physics_step = timed_physics_step
         if before_run is not None:
             before_run()
         before = plant.physics_steps
@@ -88,7 +94,7 @@ def full_loop(name: str, seconds: float, seed: int = 0, before_run=None) -> dict
         result = run_episode(plant, terrain, params, seed)
         wall = time.perf_counter() - t0
         steps = plant.physics_steps - before
-        plant._p = p
+        plant._physics_step = physics_step
         return {
             "steps": steps,
             "steps_per_s": steps / wall,
@@ -98,16 +104,6 @@ def full_loop(name: str, seconds: float, seed: int = 0, before_run=None) -> dict
         }
     finally:
         plant.close()
-
-
-class _Patched:
-    """pybullet with ``stepSimulation`` timed; every other name passes through."""
-
-    def __init__(self, module, step):
-        self._module, self.stepSimulation = module, step
-
-    def __getattr__(self, name):
-        return getattr(self._module, name)
 
 
 def _worker(name: str, seconds: float, seed: int, ready, go, results) -> None:
@@ -154,6 +150,9 @@ def main() -> None:
     bare = max(bare_engine(args.seconds) for _ in range(n))
     land = max((full_loop("flat-high-friction", args.seconds) for _ in range(n)), key=_rate)
     water = max((full_loop("swim", args.seconds) for _ in range(n)), key=_rate)
+    # The engine's share of the loop, timed in separate runs so the timing costs nothing above.
+    land_share = full_loop("flat-high-friction", args.seconds, share=True)["step_share"]
+    water_share = full_loop("swim", args.seconds, share=True)["step_share"]
     one = max(workers(args.seconds, 1) for _ in range(n))
     two = max(workers(args.seconds, 2) for _ in range(n))
     print(
@@ -171,8 +170,8 @@ def main() -> None:
                     "water": round(water["steps_per_s"] / bare, 3),
                 },
                 "step_share_of_loop": {
-                    "land": round(land["step_share"], 3),
-                    "water": round(water["step_share"], 3),
+                    "land": round(land_share, 3),
+                    "water": round(water_share, 3),
                 },
                 "real_time_factor": {
                     "land": round(land["steps_per_s"] / 240, 1),
