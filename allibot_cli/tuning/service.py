@@ -213,57 +213,92 @@ def _create_or_continue(
 def _run_workers(specs: list[WorkerSpec], emit: Emit) -> tuple[list[WorkerReport], list[str]]:
     if len(specs) == 1:
         return [run_worker(specs[0], emit)], []
-    import os
-
-    ctx = multiprocessing.get_context("spawn")
-    events = ctx.Queue()
-    specs = [replace(s, parent_pid=os.getpid()) for s in specs]
-    processes = [
-        ctx.Process(target=worker_process_main, args=(s, events), name=f"allibot-worker-{i}")
-        for i, s in enumerate(specs)
-    ]
-
-    def forward_interrupt(signum: int, frame: Any) -> None:
-        # Ctrl-C in a terminal reaches every worker; a signal sent to this process alone
-        # (kill -INT, kill) is passed on, so each worker stops its plant and stores its repeat.
-        for p in processes:
-            if p.pid is not None and p.is_alive():
-                os.kill(p.pid, signum)
-
-    previous = {sig: signal.signal(sig, forward_interrupt) for sig in STOP_SIGNALS}
-    reports: dict[int, WorkerReport] = {}
-    errors: list[str] = []
-    try:
-        for p in processes:
-            p.start()
-        while any(p.is_alive() for p in processes):
-            _drain(events, emit, reports, errors, timeout=0.2)
-        for p in processes:
-            p.join()
-        while _drain(events, emit, reports, errors, timeout=0.5):
-            pass
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    for i, p in enumerate(processes):
-        if i not in reports and not any(e.startswith(f"worker {i}:") for e in errors):
-            errors.append(f"worker {i}: exited with code {p.exitcode} before reporting")
-    return [reports[i] for i in sorted(reports)], errors
+    return WorkerPool(specs, emit).run()
 
 
-def _drain(events: Any, emit: Emit, reports: dict, errors: list[str], timeout: float) -> bool:
-    try:
-        event = events.get(timeout=timeout)
-    except queue_module.Empty:
-        return False
-    if event["type"] == "done":
-        report = WorkerReport(**event["report"])
-        reports[report.worker_index] = report
-    elif event["type"] == "error":
-        errors.append(f"worker {event['worker']}: {event['message']}")
-    else:
-        emit(event)
-    return True
+class WorkerPool:
+    """Spawned worker processes on one study, and their progress events.
+
+    Ctrl-C in a terminal reaches every process; a signal sent to this process alone (``kill
+    -INT``, ``kill``) is passed on, so that each worker stops its plant and stores its repeat.
+    The workers start with the stop signals ignored (inherited) and say ``ready`` once their
+    own handler is installed: a stop that comes earlier is passed on then, so it is never lost
+    and never kills a worker half-way through its start.
+    """
+
+    def __init__(self, specs: list[WorkerSpec], emit: Emit):
+        import os
+
+        self.emit = emit
+        self.ctx = multiprocessing.get_context("spawn")
+        self.events = self.ctx.Queue()
+        specs = [replace(s, parent_pid=os.getpid()) for s in specs]
+        self.processes = [
+            self.ctx.Process(
+                target=worker_process_main, args=(s, self.events), name=f"allibot-worker-{i}"
+            )
+            for i, s in enumerate(specs)
+        ]
+        self.ready: set[int] = set()
+        self.stopping: list[int] = []
+        self.reports: dict[int, WorkerReport] = {}
+        self.errors: list[str] = []
+
+    def _signal(self, i: int, signum: int) -> None:
+        import os
+
+        p = self.processes[i]
+        if p.pid is not None and p.is_alive():
+            os.kill(p.pid, signum)
+
+    def _forward(self, signum: int, frame: Any) -> None:
+        self.stopping.append(signum)
+        for i in self.ready:
+            self._signal(i, signum)
+
+    def run(self) -> tuple[list[WorkerReport], list[str]]:
+        previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in STOP_SIGNALS}
+        try:
+            for p in self.processes:
+                p.start()
+            for sig in STOP_SIGNALS:
+                signal.signal(sig, self._forward)
+            while any(p.is_alive() for p in self.processes):
+                self._drain(timeout=0.2)
+            for p in self.processes:
+                p.join()
+            while self._drain(timeout=0.5):
+                pass
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+        for i, p in enumerate(self.processes):
+            if i in self.reports or any(e.startswith(f"worker {i}:") for e in self.errors):
+                continue
+            if self.stopping:  # stopped while it was still starting: nothing of it to keep
+                self.reports[i] = WorkerReport(worker_index=i, interrupted=True)
+            else:
+                self.errors.append(f"worker {i}: exited with code {p.exitcode} before reporting")
+        return [self.reports[i] for i in sorted(self.reports)], self.errors
+
+    def _drain(self, timeout: float) -> bool:
+        try:
+            event = self.events.get(timeout=timeout)
+        except queue_module.Empty:
+            return False
+        kind = event["type"]
+        if kind == "ready":
+            self.ready.add(event["worker"])
+            if self.stopping:
+                self._signal(event["worker"], self.stopping[0])
+        elif kind == "done":
+            report = WorkerReport(**event["report"])
+            self.reports[report.worker_index] = report
+        elif kind == "error":
+            self.errors.append(f"worker {event['worker']}: {event['message']}")
+        else:
+            self.emit(event)
+        return True
 
 
 def worker_process_main(spec: WorkerSpec, events: Any) -> None:
@@ -276,8 +311,9 @@ def worker_process_main(spec: WorkerSpec, events: Any) -> None:
     except AllibotError as exc:
         events.put({"type": "error", "worker": spec.worker_index, "message": str(exc)})
         code = exc.exit_code
-    except KeyboardInterrupt:
-        events.put({"type": "error", "worker": spec.worker_index, "message": "interrupted"})
+    except KeyboardInterrupt:  # before the worker's own handler was installed: nothing started
+        report = WorkerReport(worker_index=spec.worker_index, interrupted=True)
+        events.put({"type": "done", "report": asdict(report)})
         code = 130
     except Exception as exc:
         traceback.print_exc()

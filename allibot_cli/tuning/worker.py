@@ -164,6 +164,7 @@ class Worker:
     def run(self) -> WorkerReport:
         heartbeat = Heartbeat(self.storage, self.spec.parent_pid)
         self.guard.install()
+        self.emit({"type": "ready", "worker": self.spec.worker_index})
         heartbeat.start()
         try:
             while not self.guard.requested:
