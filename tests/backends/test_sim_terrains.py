@@ -80,10 +80,11 @@ def test_swimming_needs_anisotropic_drag():
 
 @pytest.mark.slow
 def test_uphill_is_slower_than_downhill():
-    up = episode(variant("slope+5"), WALK)
-    down = episode(variant("slope-5"), WALK)
-    assert up.outcome == down.outcome == "reached"
-    assert up.speed_cm_s < down.speed_cm_s
+    # Mean of three repeats, as the tuner scores a point: one repeat's heading wander on the
+    # rough board can hide the slope.
+    up = mean_speed(variant("slope+5"), WALK)
+    down = mean_speed(variant("slope-5"), WALK)
+    assert 0 < up < down
 
 
 @pytest.mark.slow
