@@ -55,7 +55,8 @@ def run(
         str, typer.Option("--backend", "-b", help="The plant: sim, or an installed backend.")
     ] = "sim",
     repeats: Annotated[
-        int | None, typer.Option(help="Repeats of the point [default: the terrain's].")
+        int | None,
+        typer.Option(help="Repeats of the point; by default the terrain's evaluation.repeats."),
     ] = None,
     seed: Annotated[
         int, typer.Option(help="Base seed; repeat k runs on a seed derived from it.")
