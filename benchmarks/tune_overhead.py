@@ -148,15 +148,20 @@ def main() -> None:
     parser.add_argument("--rows", type=int, default=20)
     parser.add_argument("--terrain", default="flat-high-friction")
     parser.add_argument(
-        "--torch-threads", type=int, default=None, help="torch.set_num_threads [default: torch's]"
+        "--torch-threads",
+        type=int,
+        default=None,
+        help="torch threads [default: what allibot tune uses]",
     )
     args = parser.parse_args()
 
     import optuna
     import torch
 
-    if args.torch_threads is not None:
-        torch.set_num_threads(args.torch_threads)
+    from allibot_cli.tuning.samplers import GP_TORCH_THREADS, limit_torch_threads
+
+    # As a tune worker does, unless told otherwise.
+    limit_torch_threads(args.torch_threads or GP_TORCH_THREADS)
 
     from allibot_cli.config.loading import load_terrain, terrain_text
     from allibot_cli.store import open_store, storage_url, terrain_sha256

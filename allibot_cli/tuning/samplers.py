@@ -23,6 +23,18 @@ def sampler_seed(study_seed: int, trial_number: int) -> int:
     return int(state[0] & 0x7FFFFFFF)
 
 
+# GPSampler's model is tiny (tens of points, a few dimensions): torch's thread pool costs more
+# than it gives. Measured with benchmarks/tune_overhead.py on 2 shared cores: median proposal at
+# 15 trials 0.12 s with 1 thread against 0.31 s with 2.
+GP_TORCH_THREADS = 1
+
+
+def limit_torch_threads(threads: int = GP_TORCH_THREADS) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+
+
 def make_sampler(settings: StudySettings, seed: int):
     # Optuna warns at import that without greenlet GPSampler optimises its acquisition
     # sequentially; benchmarks/tune_overhead.py measured that fast enough (and steadier).

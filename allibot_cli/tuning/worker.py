@@ -26,7 +26,7 @@ from typing import Any
 from allibot_cli.errors import BackendError
 from allibot_cli.tuning.claims import HEARTBEAT_ATTR, StudyLock, claim_trial
 from allibot_cli.tuning.recovery import FAIL_REASON_ATTR, HEARTBEAT_S, POINT_ATTR, recover
-from allibot_cli.tuning.samplers import make_sampler, sampler_seed
+from allibot_cli.tuning.samplers import limit_torch_threads, make_sampler, sampler_seed
 from allibot_cli.tuning.settings import StudySettings
 
 Emit = Callable[[dict[str, Any]], None]
@@ -152,11 +152,8 @@ class Worker:
         self.guard = InterruptGuard()
         self.unmeasured_in_a_row = 0
         self.report = WorkerReport(worker_index=spec.worker_index)
-        if spec.parent_pid is not None and self.settings.sampler == "gp":
-            # Several workers share the cores; one GP fit per worker needs no thread pool.
-            import torch
-
-            torch.set_num_threads(1)
+        if self.settings.sampler == "gp":
+            limit_torch_threads()
         self.plant = load_backend(self.settings.backend).create_plant(
             self.terrain, **spec.backend_options
         )
