@@ -75,7 +75,9 @@ def robot_stopped_after(emu, t: float) -> bool:
 
 def test_a_repeat_reaches_the_goal_as_the_robot_itself_measured_it(emulator, plant, course):
     result = run_episode(plant, course, GAIT, seed=1)
-    assert result.outcome == "reached", result.message
+    # On a machine too busy for real time, say how busy (physics time dropped, frames used).
+    why = (result.message, emulator.robot.stats, len(result.recording["frames"]["t_s"]))
+    assert result.outcome == "reached", why
     rec = result.recording
     walk = emulator.robot.walks()[-1]
     assert walk.ended_by == "stop" and walk.speed_cm_s is not None
