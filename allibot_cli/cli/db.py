@@ -9,7 +9,7 @@ import typer
 app = typer.Typer(help="Check or upgrade the trial database (allibot's tables and Optuna's).")
 
 DbOption = Annotated[
-    str | None, typer.Option("--db", help="The SQLite trial database [default: allibot.db].")
+    str | None, typer.Option("--db", help="The SQLite trial database (default allibot.db).")
 ]
 StorageOption = Annotated[
     str | None,

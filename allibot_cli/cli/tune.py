@@ -22,13 +22,25 @@ def tune(
     terrain: TerrainOption = "flat-high-friction",
     backend: Annotated[str, typer.Option(help="The plant: sim, or an installed backend.")] = "sim",
     budget: Annotated[
-        int | None, typer.Option(help="K_E: complete evaluations the study ends with.")
+        int | None,
+        typer.Option(
+            help="K_E: complete evaluations the study ends with (default: the terrain file's)."
+        ),
     ] = None,
     seed_points: Annotated[
-        int | None, typer.Option(help="K_S: random points before the GP takes over.")
+        int | None,
+        typer.Option(
+            help="K_S: random points before the model takes over (default: the terrain file's)."
+        ),
     ] = None,
-    repeats: Annotated[int | None, typer.Option(help="K: episodes per parameter point.")] = None,
-    sampler: Annotated[str | None, typer.Option(help="gp, tpe, random or cmaes.")] = None,
+    repeats: Annotated[
+        int | None,
+        typer.Option(help="K: episodes per parameter point (default: the terrain file's)."),
+    ] = None,
+    sampler: Annotated[
+        str | None,
+        typer.Option(help="gp (GPSampler), tpe, random or cmaes (default: the terrain file's)."),
+    ] = None,
     deterministic: Annotated[
         bool | None,
         typer.Option(
@@ -38,11 +50,11 @@ def tune(
     db: DbOption = None,
     storage: StorageOption = None,
     study: Annotated[
-        str | None, typer.Option(help="Study name [default: <terrain>-<backend>].")
+        str | None, typer.Option(help="Study name (default <terrain>-<backend>).")
     ] = None,
     workers: Annotated[int, typer.Option(help="Worker processes, each with its own plant.")] = 1,
     seed: Annotated[
-        int | None, typer.Option(help="Seed of the repeats and the sampler [default: 0].")
+        int | None, typer.Option(help="Seed of the repeats and the sampler (default 0).")
     ] = None,
     enqueue: Annotated[
         list[str] | None,
