@@ -2,14 +2,15 @@
 
 Prints one JSON object:
 
-- ``bare_engine_steps_per_s``: ``stepSimulation`` alone on the robot model (on land, the
-  robot standing; in water, floating with its hydrodynamics switched off is not a state the
-  robot can be in, so the land figure is the reference for both);
+- ``bare_engine_steps_per_s``: ``stepSimulation`` alone on the robot model: standing on
+  land, and timed inside the loop runs below (``same_motion``: the same contacts, walking or
+  swimming, that the loop's steps have);
 - ``full_loop_steps_per_s``: physics steps per second of the whole episode loop (observe,
   guidance, gait, actuate, hydrodynamics in water, trajectory logging), land and water;
-- ``full_loop_vs_bare``: the ratio of the two (target >= 0.8);
-- ``step_share_of_loop``: the share of the loop's wall time spent inside ``stepSimulation``
-  itself, measured in the same run (the ratio without differences of contact state);
+- ``full_loop_vs_bare``: the loop's rate over the bare engine's in the same motion, i.e. the
+  share of the loop's wall time spent inside ``stepSimulation`` (target >= 0.8);
+  ``full_loop_vs_bare_standing`` divides by the standing robot's rate instead (in water the
+  floating robot's steps are cheaper than the standing one's: no contacts);
 - ``real_time_factor``: simulated seconds per wall-clock second of the full loop, one core
   (target >= 30 at 240 Hz);
 - ``two_worker_speedup``: aggregate steps/s of two worker processes over one (target >= 1.8).
@@ -151,8 +152,8 @@ def main() -> None:
     land = max((full_loop("flat-high-friction", args.seconds) for _ in range(n)), key=_rate)
     water = max((full_loop("swim", args.seconds) for _ in range(n)), key=_rate)
     # The engine's share of the loop, timed in separate runs so the timing costs nothing above.
-    land_share = full_loop("flat-high-friction", args.seconds, share=True)["step_share"]
-    water_share = full_loop("swim", args.seconds, share=True)["step_share"]
+    land_timed = full_loop("flat-high-friction", args.seconds, share=True)
+    water_timed = full_loop("swim", args.seconds, share=True)
     one = max(workers(args.seconds, 1) for _ in range(n))
     two = max(workers(args.seconds, 2) for _ in range(n))
     print(
@@ -160,18 +161,24 @@ def main() -> None:
             {
                 "physics_hz": 240,
                 "simulated_seconds_per_run": args.seconds,
-                "bare_engine_steps_per_s": round(bare),
+                "bare_engine_steps_per_s": {
+                    "standing_on_land": round(bare),
+                    "same_motion": {
+                        "land": round(land_timed["steps_per_s"] / land_timed["step_share"]),
+                        "water": round(water_timed["steps_per_s"] / water_timed["step_share"]),
+                    },
+                },
                 "full_loop_steps_per_s": {
                     "land": round(land["steps_per_s"]),
                     "water": round(water["steps_per_s"]),
                 },
                 "full_loop_vs_bare": {
+                    "land": round(land_timed["step_share"], 3),
+                    "water": round(water_timed["step_share"], 3),
+                },
+                "full_loop_vs_bare_standing": {
                     "land": round(land["steps_per_s"] / bare, 3),
                     "water": round(water["steps_per_s"] / bare, 3),
-                },
-                "step_share_of_loop": {
-                    "land": round(land_share, 3),
-                    "water": round(water_share, 3),
                 },
                 "real_time_factor": {
                     "land": round(land["steps_per_s"] / 240, 1),
