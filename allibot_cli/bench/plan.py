@@ -5,7 +5,8 @@ complete trials of a study answer budget b (see :mod:`.stats` for why that is so
 search ignores K_S, so it gets one set of studies shared by every K_S.
 
 Study names say everything that changes a study, so the same command continues the same
-studies and a changed terrain file or repeat count starts new ones beside the old::
+studies and a changed terrain (<sha8>: of its parsed values, so comments do not count) or
+repeat count starts new ones beside the old::
 
     bench/<terrain>@<sha8>/k<K>/<sampler>/ks<K_S>/seed<i>     (random: .../random/seed<i>)
     bench/<terrain>@<sha8>/k<K>/reference-random              (--reference-trials)
@@ -14,8 +15,11 @@ studies and a changed terrain file or repeat count starts new ones beside the ol
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from allibot_cli.errors import UsageError
 
@@ -151,6 +155,13 @@ def check_request(request: BenchRequest) -> None:
         raise UsageError(f"--apply {request.apply}: give a path ending in .yaml or .yml")
 
 
+def terrain_model_sha256(terrain: Any) -> str:
+    """Hash of what the terrain file means, not how it is written: a comment or a reordered
+    key keeps the bench's studies, a changed value starts new ones."""
+    canonical = json.dumps(terrain.model_dump(mode="json"), sort_keys=True)
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
 def make_plan(request: BenchRequest) -> BenchPlan:
     """The checked plan; raises UsageError / ConfigError before anything is written."""
     from allibot_cli.config.loading import load_terrain, terrain_text
@@ -159,8 +170,9 @@ def make_plan(request: BenchRequest) -> BenchPlan:
     check_request(request)
     terrain = load_terrain(request.terrain)
     sha = terrain_sha256(terrain_text(request.terrain))
+    model_sha = terrain_model_sha256(terrain)
     repeats = request.repeats if request.repeats is not None else terrain.evaluation.repeats
-    root = f"bench/{terrain.name}@{sha[:8]}"
+    root = f"bench/{terrain.name}@{model_sha[:8]}"
     prefix = f"{root}/k{repeats}"
     budget = max(request.budgets)
     studies = []

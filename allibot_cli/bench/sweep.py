@@ -88,7 +88,9 @@ def complete_counts(url: str, names: Sequence[str]) -> dict[str, int]:
 def run_sweep(plan: BenchPlan, emit: Emit | None = None) -> SweepReport:
     """Run every planned study (sweep and reference) that is not yet at its budget."""
     emit = emit or (lambda event: None)
-    studies = list(plan.studies)
+    # Seed by seed across the samplers, so that a bench stopped early has as many finished
+    # studies for each sampler.
+    studies = sorted(plan.studies, key=lambda s: (s.seed, plan.request.samplers.index(s.sampler)))
     if plan.reference is not None:
         studies.insert(0, plan.reference)  # the longest study first keeps the pool busy
     counts = complete_counts(plan.request.url, [s.name for s in studies])

@@ -34,11 +34,13 @@ class BenchProgress:
             self.done += 1
             best = "-" if event["best"] is None else f"{event['best']:.2f} cm/s"
             state = " (interrupted)" if event["interrupted"] else ""
-            self.seconds.append(event["seconds"])
-            left = self.todo - self.done
-            # Studies of one bench cost about the same; the re-evaluations come on top.
-            eta = sum(self.seconds) / len(self.seconds) * left / min(self.workers, max(left, 1))
-            eta_text = f"; about {eta / 60:.0f} min of studies left" if left else ""
+            eta_text = ""
+            if not event["interrupted"]:
+                self.seconds.append(event["seconds"])
+                left = self.todo - self.done
+                # Studies of one bench cost about the same; the re-evaluations come on top.
+                eta = sum(self.seconds) / len(self.seconds) * left / min(self.workers, max(left, 1))
+                eta_text = f"; about {eta / 60:.0f} min of studies left" if left else ""
             typer.echo(
                 f"[{self.done}/{self.todo}] {event['study']}: {event['complete']}/"
                 f"{event['budget']} evaluations, best {best}, {event['seconds']:.0f} s"
