@@ -57,8 +57,10 @@ def make_plant(emu, terrain, **options):
     return load_backend("hw").create_plant(terrain, **opts)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def plant(emulator, course):
+    # One host at a time on the robot's port, as on a real serial line: two readers of one
+    # pty would each get part of the robot's frames.
     p = make_plant(emulator, course)
     yield p
     p.close()
@@ -79,7 +81,9 @@ def test_a_repeat_reaches_the_goal_as_the_robot_itself_measured_it(emulator, pla
     why = (result.message, emulator.robot.stats, len(result.recording["frames"]["t_s"]))
     assert result.outcome == "reached", why
     rec = result.recording
-    walk = emulator.robot.walks()[-1]
+    t0 = rec["t0_monotonic_s"]
+    walk = next(w for w in emulator.robot.walks() if t0 <= w.start_s <= t0 + 0.5)
+    assert walk.ended_by != "watchdog", "the host stalled for 0.5 s: is the machine overloaded?"
     assert walk.ended_by == "stop" and walk.speed_cm_s is not None
     assert result.speed_cm_s == pytest.approx(walk.speed_cm_s, rel=0.05)
 

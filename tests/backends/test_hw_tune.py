@@ -96,6 +96,7 @@ def test_calibrate_then_tune_on_the_emulator_stores_runs_that_match_ground_truth
         # The robot's own record of the same walk: it started once the commands came.
         t0 = rec["t0_monotonic_s"]
         walk = next(w for w in walks if t0 <= w["start_s"] <= t0 + 0.5)
+        assert walk["ended_by"] != "watchdog", "the host stalled for 0.5 s: machine overloaded?"
         assert walk["ended_by"] == "stop" and walk["speed_cm_s"] is not None
         assert speed == pytest.approx(walk["speed_cm_s"], rel=0.05)
 
