@@ -106,6 +106,7 @@ def camera_to_command(repeats: int, seed: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         data = yaml.safe_load(terrain_text("flat-high-friction"))
         data["name"] = "latency"
+        # 8 s episodes towards a goal 1 m away: they end by timeout, which is all the timing needs.
         data["course"].update(goal_xy_m=[1.0, 0.0], timeout_s=8.0)
         course_path = Path(tmp) / "latency.yaml"
         course_path.write_text(yaml.safe_dump(data), encoding="utf-8")
