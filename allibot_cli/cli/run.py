@@ -9,6 +9,15 @@ from typing import Annotated
 
 import typer
 
+from allibot_cli.cli.db import DbOption
+from allibot_cli.cli.hw_options import (
+    BaudOption,
+    CalibrationOption,
+    CommandRateOption,
+    OperatorOption,
+    SerialOption,
+    SourceOption,
+)
 from allibot_cli.cli.options import SetOption, TerrainOption, parse_assignments
 from allibot_cli.errors import Interrupted, UsageError
 
@@ -71,13 +80,35 @@ def run(
         ),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    serial: SerialOption = None,
+    baud: BaudOption = None,
+    source: SourceOption = None,
+    operator: OperatorOption = None,
+    calibration: CalibrationOption = None,
+    command_rate_hz: CommandRateOption = None,
+    db: DbOption = None,
 ) -> None:
     """Run a gait in simulation (or on the robot) and print each repeat and the mean speed."""
+    from allibot_cli.cli.hw_options import hw_backend_options
     from allibot_cli.config import load_terrain
     from allibot_cli.services.run_point import run_point
+    from allibot_cli.store import storage_url
 
     overrides = parse_assignments(set_)
     cfg = load_terrain(terrain)
+    backend_options = {
+        **_backend_options(option),
+        **hw_backend_options(
+            backend,
+            storage_url(db, None),
+            serial=serial,
+            baud=baud,
+            source=source,
+            operator=operator,
+            calibration=calibration,
+            command_rate_hz=command_rate_hz,
+        ),
+    }
     total = repeats if repeats is not None else cfg.evaluation.repeats
     progress = _Progress(total, cfg.course.distance_m, enabled=sys.stderr.isatty())
 
@@ -97,7 +128,7 @@ def run(
         overrides,
         repeats=repeats,
         seed=seed,
-        backend_options=_backend_options(option),
+        backend_options=backend_options,
         on_repeat=report,
         on_tick=progress.tick,
     )

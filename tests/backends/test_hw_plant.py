@@ -235,13 +235,8 @@ def test_allibot_run_on_the_hw_backend_past_its_timeout(emulator, course, tmp_pa
     proc = cli(
         "run",
         *("--backend", "hw", "--terrain", str(terrain), "--repeats", "1", "--json"),
-        *("-o", f"serial={emulator.robot.path}", "-o", f"source={emulator.server.url}"),
-        *(
-            "-o",
-            f"calibration={cal}",
-            "-o",
-            f"operator=command:{reset_one_liner(emulator.base_url)}",
-        ),
+        *("--serial", emulator.robot.path, "--source", emulator.server.url),
+        *("--calibration", str(cal), "--operator", f"command:{reset_one_liner(emulator.base_url)}"),
         timeout=60,
     )
     assert proc.returncode == 0, proc.stderr
