@@ -9,12 +9,20 @@ from typing import Annotated
 import typer
 
 from allibot_cli import __version__
-from allibot_cli.cli import db, gait, terrains, tune
-from allibot_cli.cli import calibrate, track
-from allibot_cli.cli import bench
-from allibot_cli.cli import replay, report, runs
-from allibot_cli.cli import run
-from allibot_cli.cli import emulate
+from allibot_cli.cli import (
+    bench,
+    calibrate,
+    db,
+    emulate,
+    gait,
+    replay,
+    report,
+    run,
+    runs,
+    terrains,
+    track,
+    tune,
+)
 from allibot_cli.errors import AllibotError
 
 app = typer.Typer(
@@ -73,11 +81,12 @@ def main() -> None:
         typer.echo("aborted", err=True)
         sys.exit(130)
     except Exception as exc:
-        import click
-
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
+        # Click's usage errors (an unknown option, a missing argument). Typer bundles its own
+        # click, so recognise them by their interface rather than by importing click.
+        show, code = getattr(exc, "show", None), getattr(exc, "exit_code", None)
+        if callable(show) and isinstance(code, int):
+            show()
+            sys.exit(code)
         raise
 
 

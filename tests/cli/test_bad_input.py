@@ -92,3 +92,10 @@ def test_version_and_help(cli, flag):
     proc = cli(flag)
     assert proc.returncode == 0
     assert "allibot" in proc.stdout
+
+
+def test_unknown_option_is_a_usage_error_without_traceback(cli):
+    proc = cli("tune", "--bogus")
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert "No such option: --bogus" in proc.stderr
