@@ -31,6 +31,7 @@ app = typer.Typer(
     "in simulation and on the robot, and keep every trial.",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode="markdown",
     add_completion=False,
 )
 
