@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -10,6 +11,11 @@ from pathlib import Path
 import pytest
 
 ALLIBOT = Path(sys.executable).with_name("allibot")
+
+# A suite started in the background (CI, nohup) inherits SIGINT as ignored, and so would every
+# allibot subprocess; the Ctrl-C tests need them to receive SIGINT as a terminal delivers it.
+# A handler (unlike an ignore) is reset to the default on exec, so the children get Python's.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def run_allibot(
