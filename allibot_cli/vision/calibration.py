@@ -112,6 +112,31 @@ class FloorCalibration(BaseModel):
             + ("" if self.parallax_corrected else " (parallax not corrected)")
         )
 
+    @classmethod
+    def of_known_camera(
+        cls, camera, marker_height_m: float, calibration_id: int | None = None
+    ) -> FloorCalibration:
+        """The exact calibration of a camera whose model is known (a PinholeCamera), e.g. the
+        virtual camera's: tracking can then be judged apart from calibration fitting."""
+        return cls(
+            id=calibration_id,
+            method="points",
+            image_width_px=camera.image_size[0],
+            image_height_px=camera.image_size[1],
+            camera_matrix=camera.camera_matrix.tolist(),
+            dist_coeffs=camera.dist_coeffs.tolist(),
+            rvec=camera.rvec.tolist(),
+            tvec=camera.tvec.tolist(),
+            marker_height_m=marker_height_m,
+            parallax_corrected=True,
+            rms_px=0.0,
+            fit_rms_px=0.0,
+            floor_error_mean_mm=0.0,
+            floor_error_max_mm=0.0,
+            views=0,
+            points=0,
+        )
+
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.model_dump(mode="json", exclude={"id"}), sort_keys=False)
 

@@ -50,24 +50,7 @@ def truth_calibration(c, marker_height_m: float):
     """A virtual camera's own model (a PinholeCamera) as a stored-style calibration (id 1)."""
     from allibot_cli.vision.calibration import FloorCalibration
 
-    return FloorCalibration(
-        id=1,
-        method="points",
-        image_width_px=c.image_size[0],
-        image_height_px=c.image_size[1],
-        camera_matrix=c.camera_matrix.tolist(),
-        dist_coeffs=c.dist_coeffs.tolist(),
-        rvec=c.rvec.tolist(),
-        tvec=c.tvec.tolist(),
-        marker_height_m=marker_height_m,
-        parallax_corrected=True,
-        rms_px=0.0,
-        fit_rms_px=0.0,
-        floor_error_mean_mm=0.0,
-        floor_error_max_mm=0.0,
-        views=0,
-        points=0,
-    )
+    return FloorCalibration.of_known_camera(c, marker_height_m, calibration_id=1)
 
 
 class InProcessEmulator:

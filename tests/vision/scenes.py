@@ -67,24 +67,7 @@ def truth_calibration(
     cam: VirtualCamera, marker_height_m: float = MARKER_HEIGHT_M
 ) -> FloorCalibration:
     """The virtual camera's own model as a calibration (to test tracking apart from fitting)."""
-    c = cam.camera
-    return FloorCalibration(
-        method="points",
-        image_width_px=c.image_size[0],
-        image_height_px=c.image_size[1],
-        camera_matrix=c.camera_matrix.tolist(),
-        dist_coeffs=c.dist_coeffs.tolist(),
-        rvec=c.rvec.tolist(),
-        tvec=c.tvec.tolist(),
-        marker_height_m=marker_height_m,
-        parallax_corrected=True,
-        rms_px=0.0,
-        fit_rms_px=0.0,
-        floor_error_mean_mm=0.0,
-        floor_error_max_mm=0.0,
-        views=0,
-        points=0,
-    )
+    return FloorCalibration.of_known_camera(cam.camera, marker_height_m)
 
 
 def arena_points(n_x: int = 21, n_y: int = 16, height_m: float = 0.0) -> np.ndarray:
