@@ -282,7 +282,10 @@ def test_ctrl_c_stops_the_bench_with_a_way_to_continue(tmp_path):
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
-    last = stderr.strip().splitlines()[-1]
+    # multiprocessing's resource tracker (its own process) may add a warning after allibot's
+    # line as it cleans up at exit; allibot's own last line is the one a user acts on.
+    ours = [ln for ln in stderr.strip().splitlines() if "resource_tracker" not in ln]
+    last = ours[-1]
     assert last.startswith("error: interrupted") and "run the same command again" in last
     ((name, stopped),) = study_rows(db).items()
     assert stopped["complete"] < 6
