@@ -22,6 +22,23 @@ class FloorPath:
     linestyle: str = "-"
 
 
+def draw_heading_arrows(ax, path, colour: str, scale: float, every_s: float = 2.0) -> None:
+    """Arrows along ``path`` (anything with t_s, x_m, y_m, heading_rad) every ``every_s``."""
+    marks = np.searchsorted(path.t_s, np.arange(0.0, path.t_s[-1] + 1e-9, every_s))
+    marks = marks[marks < len(path.t_s)]
+    ax.quiver(
+        path.x_m[marks],
+        path.y_m[marks],
+        np.cos(path.heading_rad[marks]),
+        np.sin(path.heading_rad[marks]),
+        color=colour,
+        angles="xy",
+        scale_units="xy",
+        scale=scale,
+        width=0.004,
+    )
+
+
 def plot_paths(
     paths: Sequence[FloorPath],
     start_xy: Sequence[float],
@@ -47,19 +64,7 @@ def plot_paths(
         colour = fp.colour or colours[k % len(colours)]
         ax.plot(fp.x_m, fp.y_m, color=colour, linewidth=2, linestyle=fp.linestyle, label=fp.label)
         if len(fp.t_s):
-            marks = np.searchsorted(fp.t_s, np.arange(0.0, fp.t_s[-1] + 1e-9, heading_every_s))
-            marks = marks[marks < len(fp.t_s)]
-            ax.quiver(
-                fp.x_m[marks],
-                fp.y_m[marks],
-                np.cos(fp.heading_rad[marks]),
-                np.sin(fp.heading_rad[marks]),
-                color=colour,
-                angles="xy",
-                scale_units="xy",
-                scale=arrow_scale,
-                width=0.004,
-            )
+            draw_heading_arrows(ax, fp, colour, arrow_scale, heading_every_s)
             finite = np.flatnonzero(np.isfinite(fp.x_m) & np.isfinite(fp.y_m))
             if len(finite):
                 end = finite[-1]

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from allibot_cli.figures.trajectory import draw_heading_arrows
+
 
 def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, path: Path) -> Path:
     from allibot_cli.figures._style import pyplot, save
@@ -48,19 +50,7 @@ def plot_replay(record: Any, stored: Any, simulated: Any | None, terrain: Any, p
     for tr, label, colour, style in runs:
         floor.plot(tr.x_m, tr.y_m, color=colour, linestyle=style, linewidth=2, label=label)
         if len(tr.t_s):
-            marks = np.searchsorted(tr.t_s, np.arange(0.0, tr.t_s[-1] + 1e-9, 2.0))
-            marks = marks[marks < len(tr.t_s)]
-            floor.quiver(
-                tr.x_m[marks],
-                tr.y_m[marks],
-                np.cos(tr.heading_rad[marks]),
-                np.sin(tr.heading_rad[marks]),
-                color=colour,
-                angles="xy",
-                scale_units="xy",
-                scale=arrow_scale,
-                width=0.004,
-            )
+            draw_heading_arrows(floor, tr, colour, arrow_scale)
     floor.set_aspect("equal", adjustable="datalim")
     floor.set_xlabel("x along the course (m)")
     floor.set_ylabel("y, left (m)")
